@@ -1,0 +1,14 @@
+"""Reading and writing 3DMF files (text and binary, both byte orders).
+
+    doc = threedmf.io.read("Ant.3dmf")        # Document, with doc.findings
+    threedmf.io.write(doc, "Ant.txt.3dmf", encoding="text")
+
+Pure Python + numpy: importing this never loads Qt or VTK.
+"""
+from __future__ import annotations
+
+from threedmf.model.findings import Finding, ThreeDMFError
+
+from .files import read, read_bytes, write, write_bytes, encode, detect_encoding
+
+__all__ = ["read", "read_bytes", "write", "write_bytes", "encode", "detect_encoding", "ThreeDMFError", "Finding"]

@@ -1,0 +1,330 @@
+"""Binary 3DMF reader (format digest §3, §1).
+
+Navigation is by exact sizes only: the next object starts at ``offset + 8 +
+size`` (TriMesh and AttributeArray are unpadded, so later objects may be
+unaligned).  Every problem that leaves the rest of the file readable becomes a
+finding; only a file that is not 3DMF at all raises :class:`ThreeDMFError`.
+"""
+from __future__ import annotations
+
+import struct
+
+from threedmf.model.catalogue import code_to_tag, fourcc, signed32
+from threedmf.model.catalogue_data import CATALOGUE
+from threedmf.model.document import Document, TocInfo
+from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
+from threedmf.model.node import Node, Ref, UnknownNode
+
+from .binary_codec import Context, Mismatch, decode_layout
+
+C_CNTR = fourcc("cntr")
+C_BGNG = fourcc("bgng")
+C_ENDG = fourcc("endg")
+C_RFRN = fourcc("rfrn")
+C_TOC = fourcc("toc ")
+C_TYPE = fourcc("type")
+C_UKBN = fourcc("ukbn")
+C_UKTX = fourcc("uktx")
+C_ATAR = fourcc("atar")
+C_TMSH = fourcc("tmsh")
+MAGIC = b"3DMF"
+MAGIC_LE = b"FMD3"
+MAX_DEPTH = 256
+
+
+def is_binary(data: bytes) -> bool:
+    return data[:4] in (MAGIC, MAGIC_LE)
+
+
+class BinaryReader:
+    """Reads one binary metafile held in memory into a :class:`Document`."""
+
+    def __init__(self, data: bytes):
+        self.data = data
+        self.findings: list[Finding] = []
+        self.types: dict[int, str] = {}  # custom codes declared by Type objects
+        self.by_offset: dict[int, Node] = {}
+        self.refs: list[Ref] = []
+        self.toc_entries: dict[int, tuple[int, int]] = {}
+        self.toc_offsets: set[int] = set()
+        self.stop_at: int | None = None
+        self.last_trimesh: Node | None = None  # AttributeArray sizes come from "the TriMesh most recently read"
+
+    # -- diagnostics -------------------------------------------------------
+    def note(self, severity: str, message: str, offset: int | None, path: tuple = ()) -> None:
+        self.findings.append(Finding(severity, message, "/".join(path), Location(offset=offset)))
+
+    # -- entry point -------------------------------------------------------
+    def read(self) -> Document:
+        data = self.data
+        if len(data) < 8 or data[:4] not in (MAGIC, MAGIC_LE):
+            raise ThreeDMFError("not a binary 3DMF file (missing '3DMF' header)", Location(offset=0))
+        self.bo = bo = ">" if data[:4] == MAGIC else "<"
+        self.hdr = struct.Struct(bo + "II")
+        size = self.hdr.unpack_from(data, 0)[1]
+        if len(data) < 24:
+            raise ThreeDMFError(f"file ends inside the metafile header ({len(data)} of 24 bytes)", Location(offset=len(data)))
+        major, minor, flags, toc_location = struct.unpack_from(bo + "HHIQ", data, 8)
+        if size != 16:
+            self.note(WARNING, f"metafile header size is {size}, expected 16", 4)
+        doc = Document(version=(major, minor), flags=flags, encoding="binary", byteorder="big" if bo == ">" else "little")
+        if flags > 3:
+            self.note(WARNING, f"unknown metafile flags {flags:#x}", 12)
+        if major != 1:
+            self.note(WARNING, f"unsupported metafile version {major}.{minor}", 8)
+        if toc_location:
+            doc.toc = self._read_toc_chain(toc_location)
+        roots, end = self._read_sequence(24, len(data), 0, ())
+        doc.roots = roots
+        if doc.toc is not None and doc.toc.position is None:
+            doc.toc.position = len(roots)
+        if end < len(data):
+            doc.trailing = bytes(data[end:])
+            if self.stop_at is None:
+                self.note(WARNING, f"{len(data) - end} bytes after the last object (kept as trailing data)", end)
+        self._resolve_refs(doc)
+        doc.findings = self.findings
+        return doc
+
+    # -- TOC ----------------------------------------------------------------
+    def _read_toc_chain(self, location: int) -> TocInfo | None:
+        info = TocInfo()
+        seen = set()
+        chain = 0
+        data = self.data
+        while location:
+            if location in seen:
+                self.note(WARNING, "table of contents chain loops; stopped following it", location)
+                break
+            seen.add(location)
+            if location + 36 > len(data):
+                self.note(WARNING, f"table of contents offset {location} is outside the file; references stay unresolved", 16)
+                return info if chain else None
+            code, size = self.hdr.unpack_from(data, location)
+            if code != C_TOC:
+                self.note(WARNING, f"no table of contents at offset {location} (found {code_to_tag(code)!r}); references stay unresolved",
+                          location)
+                return info if chain else None
+            next_toc, ref_seed, type_seed, entry_type, entry_size, n = struct.unpack_from(self.bo + "QIiIII", data, location + 8)
+            want = {0: 12, 1: 16}.get(entry_type)
+            if want is None or entry_size != want or size != 28 + n * entry_size or location + 8 + size > len(data):
+                self.note(WARNING, f"malformed table of contents at offset {location} (entry type {entry_type}, entry size "
+                                   f"{entry_size}, {n} entries, size {size}); references stay unresolved", location)
+                return info if chain else None
+            chain += 1
+            self.toc_offsets.add(location)
+            info.entry_type = entry_type
+            info.ref_seed = ref_seed if info.ref_seed is None else max(info.ref_seed, ref_seed)
+            info.type_seed = min(info.type_seed, type_seed) if chain > 1 else type_seed
+            entry = struct.Struct(self.bo + ("IQI" if entry_type == 1 else "IQ"))
+            pos = location + 36
+            for _ in range(n):
+                fields = entry.unpack_from(data, pos)
+                self.toc_entries[fields[0]] = (fields[1], fields[2] if entry_type == 1 else 0)
+                pos += entry_size
+            location = next_toc
+        info.chained = chain
+        return info
+
+    # -- object sequences ----------------------------------------------------
+    def _read_sequence(self, pos: int, end: int, depth: int, path: tuple) -> tuple[list[Node], int]:
+        """Objects in ``[pos, end)``, folding BeginGroup ... EndGroup into group nodes."""
+        data = self.data
+        hdr = self.hdr
+        out: list[Node] = []
+        lists = [out]
+        groups: list[Node] = []
+        while end - pos >= 8:
+            code, size = hdr.unpack_from(data, pos)
+            if code == 0 and depth == 0:
+                self.note(WARNING, "type code 0 found: treated as the end of the object data", pos)
+                self.stop_at = pos
+                return out, pos
+            body = pos + 8
+            obj_end = body + size
+            if obj_end > end:
+                where = "file" if depth == 0 else "enclosing container"
+                self.note(ERROR, f"object {code_to_tag(code)!r} claims {size} bytes but the {where} has only {end - body} left",
+                          pos, path)
+                if depth == 0:
+                    self.stop_at = pos
+                    return out, pos
+                node = UnknownNode(code=signed32(code), raw=bytes(data[body:end]), byteorder=self._order, loc=pos)
+                node.layout = "truncated"
+                lists[-1].append(node)
+                return out, end
+            here = path + (str(len(lists[-1])) if len(lists) == 1 else f"m{len(lists[-1])}",)
+            if code == C_ENDG:
+                if groups:
+                    groups.pop()
+                    lists.pop()
+                else:
+                    self.note(WARNING, "EndGroup without a matching BeginGroup (kept)", pos, here)
+                    lists[-1].append(Node(CATALOGUE["EndGroup"], {}, loc=pos))
+                if size:
+                    self.note(WARNING, f"EndGroup with {size} data bytes (ignored)", pos, here)
+            elif code == C_TOC and depth == 0 and pos in self.toc_offsets:
+                pass  # regenerated on save; its place is remembered below
+            elif code == C_BGNG:
+                group = self._read_begin_group(pos, body, obj_end, depth, here)
+                lists[-1].append(group)
+                if group.members is not None:
+                    groups.append(group)
+                    lists.append(group.members)
+            else:
+                lists[-1].append(self._read_object(code, pos, body, obj_end, depth, here, lists[-1]))
+            pos = obj_end
+        if groups:
+            for g in groups:
+                g.closed = False
+            self.note(WARNING, f"{len(groups)} group(s) not closed by EndGroup before the end of the "
+                               f"{'file' if depth == 0 else 'container'}", pos, path)
+        return out, pos
+
+    @property
+    def _order(self) -> str:
+        return "big" if self.bo == ">" else "little"
+
+    def _read_begin_group(self, pos: int, body: int, end: int, depth: int, path: tuple) -> Node:
+        if depth >= MAX_DEPTH:
+            raise ThreeDMFError("objects nested too deeply", Location(offset=pos))
+        inner, _ = self._read_sequence(body, end, depth + 1, path)
+        if not inner or inner[0].members is None:
+            self.note(WARNING, "BeginGroup does not start with a group object; read as a plain Group", pos, path)
+            group = Node(CATALOGUE["Group"], {}, inner, [], loc=pos)
+        else:
+            group = inner[0]
+            group.children.extend(inner[1:])
+            group.loc = pos
+        self.by_offset[pos] = group
+        return group
+
+    def _read_object(self, code: int, pos: int, body: int, end: int, depth: int, path: tuple, siblings: list) -> Node:
+        data = self.data
+        if code == C_CNTR:
+            if depth >= MAX_DEPTH:
+                raise ThreeDMFError("containers nested too deeply", Location(offset=pos))
+            inner, _ = self._read_sequence(body, end, depth + 1, path)
+            if not inner:
+                self.note(WARNING, "empty Container (kept)", pos, path)
+                node = UnknownNode(code=C_CNTR, raw=b"", byteorder=self._order, loc=pos)
+            else:
+                node = inner[0]
+                node.children.extend(inner[1:])
+                node.boxed = True
+                node.loc = pos
+            self.by_offset[pos] = node
+            return node
+        if code == C_RFRN:
+            if end - body != 4:
+                self.note(WARNING, f"Reference of size {end - body} (kept verbatim)", pos, path)
+                return UnknownNode(code=code, raw=bytes(data[body:end]), byteorder=self._order, loc=pos)
+            ref = Ref(None, struct.unpack_from(self.bo + "I", data, body)[0], loc=pos)
+            self.refs.append(ref)
+            return ref
+        scode = signed32(code)
+        t = CATALOGUE.by_code.get(code)
+        name = None
+        if t is None and scode < 0:
+            name = self.types.get(scode)
+            if name is not None:
+                t = CATALOGUE.lookup_name(name)
+                if t is not None and not t.custom:
+                    t = None
+        if code == C_UKBN:
+            return self._read_unknown_binary_carrier(pos, body, end, path)
+        if code == C_UKTX:
+            return self._read_unknown_text_carrier(pos, body, end, path)
+        if t is None:
+            if scode >= 0:
+                self.note(INFO, f"unknown object type {code_to_tag(code)!r} ({end - body} bytes) kept verbatim", pos, path)
+            elif name is None:
+                self.note(INFO, f"custom object type {scode} used without a Type declaration; kept verbatim", pos, path)
+            node = UnknownNode(code=scode, name=name, raw=bytes(data[body:end]), byteorder=self._order, loc=pos)
+            self.by_offset[pos] = node
+            return node
+        parent = self.last_trimesh if code == C_ATAR else None
+        node = self._decode(t, code, pos, body, end, path, parent)
+        if code == C_TMSH and node.raw is None:
+            self.last_trimesh = node
+        if code == C_TYPE and node.raw is None:
+            type_id = node.fields["typeID"]
+            self.types[type_id] = node.fields["name"].decode("latin-1")
+            if type_id >= 0:
+                self.note(WARNING, f"Type object declares non-negative code {type_id}", pos, path)
+        self.by_offset[pos] = node
+        return node
+
+    def _decode(self, t, code: int, pos: int, body: int, end: int, path: tuple, parent) -> Node:
+        ctx = Context(parent)
+        for layout in t.layouts:
+            try:
+                values = decode_layout(layout, self.data, body, end, self.bo, ctx)
+            except (Mismatch, struct.error, ValueError, OverflowError, KeyError):
+                continue
+            if not layout.fields and len(t.layouts) > 1:
+                values = t.defaults()
+            node = Node(t, values, layout=layout.name, loc=pos)
+            if code != t.code or t.custom:
+                node.code = signed32(code)
+            return node
+        if t.layouts:
+            if t.name == "AttributeArray" and parent is None:
+                reason = "no TriMesh before it"
+            else:
+                reason = f"its {end - body} data bytes fit none of its layouts"
+            self.note(WARNING, f"{t.name} could not be decoded ({reason}); kept verbatim", pos, path)
+        node = Node(t, {}, raw=bytes(self.data[body:end]), loc=pos)
+        if code != t.code or t.custom:
+            node.code = signed32(code)
+        return node
+
+    def _read_unknown_binary_carrier(self, pos: int, body: int, end: int, path: tuple) -> Node:
+        t = CATALOGUE["UnknownBinary"]
+        try:
+            values = decode_layout(t.layouts[0], self.data, body, end, self.bo)
+        except (Mismatch, struct.error, ValueError):
+            self.note(WARNING, "malformed UnknownBinary object kept verbatim", pos, path)
+            return Node(t, {}, raw=bytes(self.data[body:end]), loc=pos)
+        code = values["objectType"]
+        node = UnknownNode(code=code, name=self.types.get(code), raw=values["objectData"].tobytes(),
+                           byteorder="little" if values["byteOrder"] == 1 else "big", loc=pos)
+        node.layout = "carrier"
+        return node
+
+    def _read_unknown_text_carrier(self, pos: int, body: int, end: int, path: tuple) -> Node:
+        t = CATALOGUE["UnknownText"]
+        try:
+            values = decode_layout(t.layouts[0], self.data, body, end, self.bo)
+        except (Mismatch, struct.error, ValueError):
+            self.note(WARNING, "malformed UnknownText object kept verbatim", pos, path)
+            return Node(t, {}, raw=bytes(self.data[body:end]), loc=pos)
+        node = UnknownNode(name=values["typeName"].decode("latin-1"), text=values["contents"].decode("latin-1"), loc=pos)
+        node.layout = "carrier"
+        return node
+
+    # -- references ------------------------------------------------------------
+    def _resolve_refs(self, doc: Document) -> None:
+        for ref_id, (offset, _type) in self.toc_entries.items():
+            target = self.by_offset.get(offset)
+            if target is not None:
+                target.in_toc = True
+                target.ref_id = ref_id
+        for ref in self.refs:
+            entry = self.toc_entries.get(ref.ref_id)
+            if entry is None:
+                self.note(WARNING, f"Reference {ref.ref_id} is not in the table of contents (left unresolved)", ref.loc)
+                continue
+            target = self.by_offset.get(entry[0])
+            if target is None:
+                self.note(WARNING, f"Reference {ref.ref_id} points at offset {entry[0]}, where no object starts (left unresolved)",
+                          ref.loc)
+                continue
+            if target is ref:
+                self.note(WARNING, f"Reference {ref.ref_id} points at itself (left unresolved)", ref.loc)
+                continue
+            ref.target = target
+
+
+def read_binary(data: bytes) -> Document:
+    return BinaryReader(data).read()

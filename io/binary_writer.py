@@ -1,0 +1,266 @@
+"""Binary 3DMF writer.
+
+Objects are emitted into a list of byte chunks while a running offset is kept;
+container and group sizes are back-patched when they close, and the header's
+TOC pointer is patched at the end (the way MF3D and Quesa do it).  Reference
+IDs and the TOC are regenerated from the tree: every node that some
+:class:`Ref` points at gets an ID (its old one when still free).
+"""
+from __future__ import annotations
+
+import struct
+from typing import Iterable
+
+from threedmf.model.catalogue import fourcc
+from threedmf.model.catalogue_data import CATALOGUE, CUSTOM_CODES
+from threedmf.model.document import FLAG_STREAM, Document
+from threedmf.model.findings import WARNING, Finding
+from threedmf.model.layouts import choose_layout
+from threedmf.model.node import Node, Ref, UnknownNode
+
+from .binary_codec import EncodeError, encode_layout, pad4
+from .refs import RefPlan, plan_references
+
+
+class WriteError(ValueError):
+    """The document holds something that cannot be written; says which object."""
+
+
+class BinaryWriter:
+    def __init__(self, doc: Document, byteorder: str = "big"):
+        if byteorder not in ("big", "little"):
+            raise ValueError("byteorder must be 'big' or 'little'")
+        self.doc = doc
+        self.byteorder = byteorder
+        self.bo = ">" if byteorder == "big" else "<"
+        self.hdr = struct.Struct(self.bo + "II")
+        self.chunks: list[bytes | bytearray] = []
+        self.pos = 0
+        self.findings: list[Finding] = []
+        self.plan: RefPlan = plan_references(doc)
+        self.offsets: dict[int, int] = {}  # id(node) -> offset of its outermost wrapper
+        self.written: set[int] = set()
+        self.custom_codes: dict[str, int] = {}
+
+    def emit(self, data: bytes | bytearray) -> None:
+        self.chunks.append(data)
+        self.pos += len(data)
+
+    # -- entry point ------------------------------------------------------------
+    def write(self) -> list[bytes | bytearray]:
+        doc = self.doc
+        header = bytearray(self.hdr.pack(fourcc("3DMF"), 16) + struct.pack(self.bo + "HHIQ", doc.version[0], doc.version[1], doc.flags, 0))
+        self.emit(header)
+        self._declare_custom_types()
+        toc_at = self.plan.toc_position
+        for i, node in enumerate(doc.roots):
+            if i == toc_at:
+                self._write_toc(header)
+            self.write_node(node, (str(i),))
+        if toc_at is not None and toc_at >= len(doc.roots):
+            self._write_toc(header)
+        if doc.trailing:
+            self.emit(doc.trailing)
+        return self.chunks
+
+    # -- custom types --------------------------------------------------------------
+    def _declare_custom_types(self) -> None:
+        """Map custom type names to codes; declare at the top those the tree does not declare itself."""
+        declared: dict[str, int] = {}
+        for node in self.doc.roots:
+            if node.type is not None and node.type.name == "Type" and node.raw is None:
+                declared[node.fields["name"].decode("latin-1")] = node.fields["typeID"]
+        self.custom_codes.update(declared)
+        needed: list[str] = []
+        for node in self.doc.nodes():
+            name = None
+            if node.type is not None and node.type.custom:
+                name = node.type.name
+            elif isinstance(node, UnknownNode) and node.name and node.raw is not None and node.code is not None and node.code < 0:
+                name = node.name
+            if name and name not in self.custom_codes and name not in needed:
+                needed.append(name)
+        used = set(self.custom_codes.values())
+        seed = min([-1] + [c - 1 for c in used if c < 0])
+        for name in needed:
+            code = CUSTOM_CODES.get(name)
+            if code is None or code in used:
+                code = seed
+                seed -= 1
+            used.add(code)
+            self.custom_codes[name] = code
+            data = name.encode("latin-1") + b"\0"
+            body = struct.pack(self.bo + "i", code) + data + b"\0" * (pad4(len(data)) - len(data))
+            self.emit(self.hdr.pack(fourcc("type"), len(body)) + body)
+        self.type_seed = seed
+
+    def _code_of(self, node: Node) -> int:
+        t = node.type
+        if t.custom:
+            return self.custom_codes[t.name] & 0xFFFFFFFF
+        if node.code is not None and (node.code & 0xFFFFFFFF) in (t.alt_codes + (t.code,)):
+            return node.code & 0xFFFFFFFF
+        return t.code
+
+    # -- objects ----------------------------------------------------------------------
+    def write_node(self, node: Node, path: tuple) -> None:
+        if isinstance(node, Ref):
+            self._write_ref(node, path)
+            return
+        key = id(node)
+        if key in self.plan.ids and key in self.written and not self.doc.is_stream:
+            # a second definition site of a shared object: write it as a reference
+            self._emit_simple(fourcc("rfrn"), struct.pack(self.bo + "I", self.plan.ids[key]))
+            return
+        self.offsets.setdefault(key, self.pos)
+        self.written.add(key)
+        if node.members is not None:
+            self._write_group(node, path)
+            return
+        if node.is_container:
+            start = len(self.chunks)
+            head = bytearray(8)
+            self.emit(head)
+            begin = self.pos
+            self._write_plain(node, path, node.children)
+            for i, child in enumerate(node.children):
+                self.write_node(child, path + (f"c{i}",))
+            head[:] = self.hdr.pack(fourcc("cntr"), self.pos - begin)
+            del start
+        else:
+            self._write_plain(node, path, ())
+
+    def _write_ref(self, ref: Ref, path: tuple) -> None:
+        target = ref.target
+        if target is None:
+            self._emit_simple(fourcc("rfrn"), struct.pack(self.bo + "I", ref.ref_id or 0))
+            return
+        if self.doc.is_stream or (id(target) not in self.written and id(target) in self.plan.inline_at_ref):
+            if id(target) in self.plan.inline_at_ref:
+                self.plan.inline_at_ref.discard(id(target))
+            self.write_node(target, path + ("r",))
+            return
+        self._emit_simple(fourcc("rfrn"), struct.pack(self.bo + "I", self.plan.ids[id(target)]))
+
+    def _write_group(self, group: Node, path: tuple) -> None:
+        head = bytearray(8)
+        self.emit(head)
+        begin = self.pos
+        self._write_plain(group, path, ())
+        for i, child in enumerate(group.children):
+            self.write_node(child, path + (f"c{i}",))
+        head[:] = self.hdr.pack(fourcc("bgng"), self.pos - begin)
+        for i, member in enumerate(group.members):
+            self.write_node(member, path + (f"m{i}",))
+        if group.closed:
+            self._emit_simple(fourcc("endg"), b"")
+
+    def _emit_simple(self, code: int, body: bytes) -> None:
+        self.emit(self.hdr.pack(code, len(body)) + body)
+
+    def _write_plain(self, node: Node, path: tuple, children) -> None:
+        """The object itself (no container): header plus data."""
+        if isinstance(node, UnknownNode):
+            self._write_unknown(node)
+            return
+        t = node.type
+        if node.raw is not None:
+            self._emit_simple(self._code_of(node), node.raw)
+            return
+        layout = choose_layout(t, node.fields, node.layout)
+        if layout is None:
+            if t.layouts:
+                raise WriteError(f"{'/'.join(path)}: {t.name} values fit none of its layouts")
+            self._emit_simple(self._code_of(node), b"")
+            return
+        parent = self._trimesh_for(node)
+        try:
+            parts = encode_layout(layout, node.fields, self.bo, parent)
+        except EncodeError as exc:
+            raise WriteError(f"{'/'.join(path)}: {t.name}: {exc}") from None
+        size = sum(len(p) for p in parts)
+        self.emit(self.hdr.pack(self._code_of(node), size))
+        for p in parts:
+            self.emit(p)
+        if t.name == "TriMesh":
+            self._last_trimesh = node
+
+    _last_trimesh: Node | None = None
+
+    def _trimesh_for(self, node: Node) -> Node | None:
+        return self._last_trimesh if node.type.name == "AttributeArray" else None
+
+    def _write_unknown(self, node: UnknownNode) -> None:
+        if node.raw is not None:
+            code = node.code if node.code is not None else 0
+            if node.name and code < 0 and node.name in self.custom_codes:
+                code = self.custom_codes[node.name]
+            if node.layout == "carrier" or (node.byteorder not in (None, self.byteorder)):
+                data = node.raw
+                body = struct.pack(self.bo + "iII", code, len(data), 0 if node.byteorder == "big" else 1) + data + \
+                    b"\0" * (pad4(len(data)) - len(data))
+                self._emit_simple(fourcc("ukbn"), body)
+            else:
+                self._emit_simple(code & 0xFFFFFFFF, node.raw)
+            return
+        name = (node.name or "").encode("latin-1") + b"\0"
+        text = (node.text or "").encode("latin-1") + b"\0"
+        body = name + b"\0" * (pad4(len(name)) - len(name)) + text + b"\0" * (pad4(len(text)) - len(text))
+        self._emit_simple(fourcc("uktx"), body)
+
+    # -- table of contents ------------------------------------------------------------
+    def _write_toc(self, header: bytearray) -> None:
+        plan = self.plan
+        entries = plan.toc_entries()
+        if not entries or self.doc.is_stream:
+            return
+        missing = [node for _, node in entries if id(node) not in self.offsets]
+        if missing:
+            # forward references: the TOC sits before their definitions; patched below
+            pass
+        entry_type = plan.entry_type
+        esize = 16 if entry_type == 1 else 12
+        toc_pos = self.pos
+        body = bytearray(struct.pack(self.bo + "QIiIII", 0, plan.ref_seed, min(self.type_seed, plan.type_seed), entry_type, esize,
+                                     len(entries)))
+        patches = []
+        for ref_id, node in entries:
+            patches.append((len(body) + 4, node))
+            if entry_type == 1:
+                body += struct.pack(self.bo + "IQI", ref_id, 0, self._toc_type(node))
+            else:
+                body += struct.pack(self.bo + "IQ", ref_id, 0)
+        self.emit(self.hdr.pack(fourcc("toc "), len(body)))
+        self.emit(body)
+        self._toc_patch = (body, patches)
+        header[16:24] = struct.pack(self.bo + "Q", toc_pos)
+
+    def _toc_type(self, node: Node) -> int:
+        if isinstance(node, Ref) or node.type is None:
+            return 0
+        if node.type.custom:
+            return self.custom_codes.get(node.type.name, 0) & 0xFFFFFFFF
+        return self._code_of(node)
+
+    def finish(self) -> list[bytes | bytearray]:
+        chunks = self.write()
+        patch = getattr(self, "_toc_patch", None)
+        if patch is not None:
+            body, patches = patch
+            for at, node in patches:
+                off = self.offsets.get(id(node))
+                if off is None:
+                    self.findings.append(Finding(WARNING, f"referenced {node.type_name} was not written; its TOC entry is empty"))
+                    off = 0
+                body[at:at + 8] = struct.pack(self.bo + "Q", off)
+        return chunks
+
+
+def encode_binary(doc: Document, byteorder: str = "big") -> tuple[list[bytes | bytearray], list[Finding]]:
+    writer = BinaryWriter(doc, byteorder)
+    chunks = writer.finish()
+    return chunks, writer.findings
+
+
+def to_bytes(chunks: Iterable[bytes | bytearray]) -> bytes:
+    return b"".join(chunks)

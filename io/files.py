@@ -1,0 +1,125 @@
+"""File-level entry points: detect the encoding, read, and write atomically."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Iterable
+
+from threedmf.model.document import Document
+from threedmf.model.findings import Finding, Location, ThreeDMFError
+
+TEXT_MAGIC = b"3DMetafile"
+
+
+def detect_encoding(data: bytes) -> str | None:
+    """'binary', 'text' or None.  Text may start with whitespace or a comment (more tolerant than Quesa)."""
+    if data[:4] in (b"3DMF", b"FMD3"):
+        return "binary"
+    head = data[:4096].lstrip(b" \t\r\n\f\v\xef\xbb\xbf")
+    while head.startswith(b"#"):
+        nl = min((i for i in (head.find(b"\n"), head.find(b"\r")) if i >= 0), default=-1)
+        if nl < 0:
+            return None
+        head = head[nl:].lstrip(b" \t\r\n\f\v")
+    if head[:10].lower() == TEXT_MAGIC.lower():
+        return "text"
+    return None
+
+
+def read_bytes(data: bytes, name: str = "") -> Document:
+    """Parse a whole file held in memory. Raises only :class:`ThreeDMFError`."""
+    kind = detect_encoding(data)
+    if kind is None:
+        raise ThreeDMFError("not a 3DMF file (it starts with neither '3DMF' nor '3DMetafile')", Location(offset=0, line=1, column=1) if _looks_text(data) else Location(offset=0))
+    try:
+        if kind == "binary":
+            from .binary_reader import read_binary
+
+            return read_binary(data)
+        from .text_reader import read_text
+
+        return read_text(data)
+    except ThreeDMFError:
+        raise
+    except RecursionError:
+        raise ThreeDMFError("objects nested too deeply to read") from None
+    except MemoryError:
+        raise ThreeDMFError("the file asks for more memory than is available (a size or count field is probably corrupt)") from None
+    except Exception as exc:  # a reader defect must still surface as the one documented exception
+        raise ThreeDMFError(f"internal reader error ({type(exc).__name__}: {exc}); please report this file") from exc
+
+
+def _looks_text(data: bytes) -> bool:
+    return all(b in b"\t\r\n" or 0x20 <= b < 0x7F for b in data[:64])
+
+
+def read(path: str | os.PathLike) -> Document:
+    """Read a 3DMF file (text or binary, either byte order).  ``doc.findings`` lists what was noticed."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except IsADirectoryError:
+        raise ThreeDMFError(f"{p} is a folder, not a file") from None
+    except FileNotFoundError:
+        raise ThreeDMFError(f"{p}: no such file") from None
+    except PermissionError:
+        raise ThreeDMFError(f"{p}: permission denied") from None
+    except OSError as exc:
+        raise ThreeDMFError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    doc = read_bytes(data, str(p))
+    doc.path = str(p)
+    return doc
+
+
+def encode(doc: Document, encoding: str = "binary", byteorder: str = "big") -> tuple[list[bytes], list[Finding]]:
+    """The file's bytes as a list of chunks, plus findings about what could not be represented."""
+    if encoding == "binary":
+        from .binary_writer import encode_binary
+
+        return encode_binary(doc, byteorder)
+    if encoding == "text":
+        from .text_writer import encode_text
+
+        return encode_text(doc)
+    raise ValueError(f"encoding must be 'binary' or 'text', not {encoding!r}")
+
+
+def write_bytes(doc: Document, encoding: str = "binary", byteorder: str = "big") -> bytes:
+    chunks, _ = encode(doc, encoding, byteorder)
+    return b"".join(chunks)
+
+
+def write(doc: Document, path: str | os.PathLike, encoding: str = "binary", byteorder: str = "big") -> list[Finding]:
+    """Write atomically: a temporary file in the same folder, flushed and synced, then renamed over ``path``.
+
+    A failure at any point leaves an existing file at ``path`` untouched.
+    """
+    chunks, findings = encode(doc, encoding, byteorder)
+    atomic_write(path, chunks)
+    return findings
+
+
+def atomic_write(path: str | os.PathLike, chunks: Iterable[bytes]) -> None:
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.writelines(chunks)
+            fh.flush()
+            os.fsync(fh.fileno())
+        try:
+            mode = target.stat().st_mode & 0o7777
+        except FileNotFoundError:
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp, mode)
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise

@@ -1,0 +1,120 @@
+"""The in-memory document: header, object tree in file order, and read metadata.
+
+Paths name a place in the tree, not an object: a referenced object is reached
+at several paths.  A path is a tuple of steps: ``3`` (fourth top-level object),
+``c1`` (second child of the node), ``m5`` (sixth member of a group); through a
+reference the step ``r`` enters its target.  String form: ``3/m5/c1``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Iterator
+
+from .findings import Finding
+from .node import Node, Ref
+
+Path = tuple[str, ...]
+
+FLAG_STREAM = 1
+FLAG_DATABASE = 2
+
+
+@dataclass
+class TocInfo:
+    """What the file's table of contents looked like, so a save can reproduce it."""
+
+    entry_type: int = 1
+    ref_seed: int | None = None
+    type_seed: int = -1
+    position: int | None = None  # index among top-level objects; None = last
+    chained: int = 1  # number of TOC objects in the chain
+
+
+@dataclass
+class Document:
+    version: tuple[int, int] = (1, 6)
+    flags: int = 0
+    roots: list[Node] = field(default_factory=list)
+    findings: list[Finding] = field(default_factory=list)
+    toc: TocInfo | None = None
+    trailing: bytes = b""
+    path: str | None = None
+    encoding: str = "binary"  # how it was read: "binary" or "text"
+    byteorder: str = "big"
+
+    # -- traversal -------------------------------------------------------
+    def walk(self, follow_refs: bool = False) -> Iterator[tuple[Path, Node]]:
+        """Every node with its path, in file order (depth first)."""
+        stack: list[tuple[Path, Node, frozenset]] = [((str(i),), n, frozenset()) for i, n in enumerate(self.roots)]
+        stack.reverse()
+        while stack:
+            path, node, seen = stack.pop()
+            yield path, node
+            pushed: list[tuple[Path, Node, frozenset]] = []
+            if follow_refs and isinstance(node, Ref) and node.target is not None and id(node.target) not in seen:
+                pushed.append((path + ("r",), node.target, seen | {id(node.target)}))
+            pushed.extend((path + (f"c{i}",), c, seen) for i, c in enumerate(node.children))
+            if node.members:
+                pushed.extend((path + (f"m{i}",), m, seen) for i, m in enumerate(node.members))
+            stack.extend(reversed(pushed))
+
+    def nodes(self) -> Iterator[Node]:
+        for root in self.roots:
+            yield from root.iter_tree()
+
+    def node_at(self, path: Path | str) -> Node:
+        if isinstance(path, str):
+            path = tuple(p for p in path.split("/") if p)
+        node = self.roots[int(path[0])]
+        for step in path[1:]:
+            if step == "r":
+                if not isinstance(node, Ref) or node.target is None:
+                    raise KeyError(f"step 'r' at a non-reference in {path}")
+                node = node.target
+            elif step[0] == "c":
+                node = node.children[int(step[1:])]
+            elif step[0] == "m":
+                if node.members is None:
+                    raise KeyError(f"members of a non-group in {path}")
+                node = node.members[int(step[1:])]
+            else:
+                raise KeyError(f"bad path step {step!r}")
+        return node
+
+    def describe_path(self, path: Path) -> str:
+        """Human-readable path with type names: ``3:DisplayGroup/m5:TriMesh``."""
+        parts = []
+        for i in range(1, len(path) + 1):
+            try:
+                parts.append(f"{path[i - 1]}:{self.node_at(path[:i]).type_name}")
+            except (KeyError, IndexError, ValueError):
+                parts.append(path[i - 1])
+        return "/".join(parts)
+
+    # -- summaries ---------------------------------------------------------
+    def type_counts(self) -> dict[str, int]:
+        counts: dict[str, int] = {}
+        for node in self.nodes():
+            counts[node.type_name] = counts.get(node.type_name, 0) + 1
+        return counts
+
+    @property
+    def is_stream(self) -> bool:
+        return bool(self.flags & FLAG_STREAM)
+
+    @property
+    def errors(self) -> list[Finding]:
+        return [f for f in self.findings if f.severity == "error"]
+
+    def __eq__(self, other: object) -> bool:
+        from .compare import documents_equal
+
+        if not isinstance(other, Document):
+            return NotImplemented
+        return documents_equal(self, other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def path_str(path: Path) -> str:
+    return "/".join(path)

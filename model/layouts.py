@@ -1,0 +1,55 @@
+"""Which layout a node is written in.
+
+Both writers ask this so that an unmodified object keeps the form it was read
+in (a zero-size default Box stays zero-size, a 1.0 cone stays 48 bytes) and an
+edited one moves to a form that can hold its values.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .catalogue import Field, Layout, ObjectType, default_value
+from .compare import values_equal
+
+_INT_LIMITS = {"u1": 0xFF, "u2": 0xFFFF, "u4": 0xFFFFFFFF}
+
+
+def choose_layout(t: ObjectType, fields: dict, previous: str | None) -> Layout | None:
+    """The read layout when it still fits the values, else the first layout that does."""
+    if not t.layouts:
+        return None
+    prev = t.layout(previous)
+    if prev is not None and layout_fits(t, prev, fields):
+        return prev
+    for layout in t.layouts:
+        if layout.fields and layout_fits(t, layout, fields):
+            return layout
+    for layout in t.layouts:
+        if layout_fits(t, layout, fields):
+            return layout
+    return None
+
+
+def layout_fits(t: ObjectType, layout: Layout, fields: dict) -> bool:
+    names = layout.field_names
+    if not set(names) <= fields.keys():
+        return False
+    all_fields = t.all_fields
+    for name in fields.keys() - set(names):
+        f = all_fields.get(name)
+        if f is not None and not values_equal(fields[name], default_value(f)):
+            return False
+    for f in layout.fields:
+        if f.is_array and not _array_fits(f, fields[f.name]):
+            return False
+    try:
+        return layout.accepts(fields)
+    except Exception:  # a predicate over a missing or odd value: not this layout
+        return False
+
+
+def _array_fits(f: Field, value) -> bool:
+    limit = _INT_LIMITS.get(f.primitive.scalar)
+    if limit is None or not isinstance(value, np.ndarray) or value.size == 0:
+        return True
+    return bool(value.min() >= 0 and value.max() <= limit)

@@ -1,0 +1,114 @@
+"""Shared test fixtures and markers for 3DMF Studio.
+
+Corpus of real 3DMF files (``../shared/corpus`` beside the repo; ``THREEDMF_CORPUS`` overrides):
+
+* ``corpus_dir`` fixture: the corpus folder as a ``Path``; the test is skipped when it is absent.
+* ``corpus_file`` fixture: a test that takes it runs once per corpus file (ids are the file names);
+  without a corpus it is collected once and skipped.
+* ``@pytest.mark.corpus``: skip a test that reads the corpus some other way when it is absent.
+* ``corpus_files()``: the sorted list of corpus files (``[]`` without a corpus). Under
+  ``--import-mode=importlib`` import it as ``from tests.conftest import corpus_files`` (``from conftest``
+  fails), or take the ``corpus_file_list`` fixture, which also skips when the corpus is absent.
+
+GUI tests: mark them ``@pytest.mark.gui``; they are skipped (with the reason) when there is no
+``DISPLAY`` or PySide6 cannot be imported. ``bash scripts/setup-test.sh`` provides a display (Xvfb).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+_NOT_3DMF = {"MANIFEST.tsv", "OBJECT_TYPES.tsv"}
+
+
+def corpus_root() -> Path:
+    """The corpus folder: ``$THREEDMF_CORPUS`` if set, else ``<repo>/../shared/corpus``."""
+    env = os.environ.get("THREEDMF_CORPUS")
+    return Path(env).expanduser().resolve() if env else REPO_ROOT.parent / "shared" / "corpus"
+
+
+def _corpus_skip_reason() -> str | None:
+    root = corpus_root()
+    if root.is_dir():
+        return None
+    return f"3DMF corpus not found at {root} (set THREEDMF_CORPUS)"
+
+
+def _is_3dmf(path: Path) -> bool:
+    # Extensions vary (.3dmf, .3DMF, .3dm, ...), so exclude the bookkeeping files instead.
+    return path.is_file() and path.name not in _NOT_3DMF and not path.name.startswith("README")
+
+
+def corpus_files(root: Path | None = None) -> list[Path]:
+    """All 3DMF files of the corpus, sorted: the top-level ones plus quesa-test-models/.
+
+    Returns ``[]`` when the corpus folder does not exist.
+    """
+    root = corpus_root() if root is None else root
+    if not root.is_dir():
+        return []
+    files = [p for p in root.iterdir() if _is_3dmf(p)]
+    quesa = root / "quesa-test-models"
+    if quesa.is_dir():
+        files += [p for p in quesa.rglob("*") if _is_3dmf(p)]
+    return sorted(files)
+
+
+@pytest.fixture(scope="session")
+def corpus_dir() -> Path:
+    reason = _corpus_skip_reason()
+    if reason:
+        pytest.skip(reason)
+    return corpus_root()
+
+
+@pytest.fixture(scope="session")
+def corpus_file_list(corpus_dir: Path) -> list[Path]:
+    return corpus_files(corpus_dir)
+
+
+def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
+    if "corpus_file" not in metafunc.fixturenames:
+        return
+    files = corpus_files()
+    if files:
+        root = corpus_root()
+        ids = [p.relative_to(root).as_posix() for p in files]
+        metafunc.parametrize("corpus_file", files, ids=ids)
+    else:
+        reason = _corpus_skip_reason() or f"no 3DMF files in {corpus_root()}"
+        metafunc.parametrize("corpus_file", [pytest.param(None, marks=pytest.mark.skip(reason=reason))])
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "gui: needs a display and PySide6 (skipped otherwise)")
+    config.addinivalue_line("markers", "corpus: reads the 3DMF corpus (skipped when it is absent)")
+
+
+def _gui_skip_reason() -> str | None:
+    if not os.environ.get("DISPLAY"):
+        return "no DISPLAY set (run the suite with: bash scripts/setup-test.sh)"
+    try:
+        import PySide6.QtWidgets  # noqa: F401
+    except Exception as exc:  # ImportError, or OSError for a missing system library
+        return f"PySide6 is not importable: {exc}"
+    return None
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    gui_reason: str | None = None
+    gui_checked = False
+    for item in items:
+        if item.get_closest_marker("corpus"):
+            reason = _corpus_skip_reason()
+            if reason:
+                item.add_marker(pytest.mark.skip(reason=reason))
+        if item.get_closest_marker("gui"):
+            if not gui_checked:
+                gui_reason, gui_checked = _gui_skip_reason(), True
+            if gui_reason:
+                item.add_marker(pytest.mark.skip(reason=gui_reason))
