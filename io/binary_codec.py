@@ -14,6 +14,7 @@ import numpy as np
 
 from threedmf.model.catalogue import RAGGED, Field, Layout
 from threedmf.model.catalogue_data import ATTRIBUTE_ARRAY_TYPES
+from threedmf.model.layouts import derive_counts
 from threedmf.model.primitives import PRIMITIVES
 from threedmf.model.values import Ragged
 
@@ -269,30 +270,43 @@ def _ragged_decoder(f: Field, bo: str) -> Callable:
 
 
 def _uniform_u32_records(buf, pos: int, end: int, n: int, bo: str, signed: bool):
-    """Decode ``n`` records of (count, count × Uns32) quickly.
+    """Decode ``n`` records of (count, count × Uns32) from the buffer."""
+    words = np.frombuffer(buf, bo + ("i4" if signed else "u4"), (end - pos) // 4, pos)
+    try:
+        counts, flat, used = split_records(words, n)
+    except ValueError:
+        raise Mismatch from None
+    if signed:  # the same bits as unsigned indices, in whatever byte order concatenation left them
+        flat = np.ascontiguousarray(flat)
+        flat = flat.view(flat.dtype.str.replace("i", "u"))
+    return counts, flat, pos + 4 * used
+
+
+def split_records(words: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """Split ``n`` records of (count, |count| elements) off the front of a 1-D array.
 
     Runs of records with the same count (all triangles, all quads) are sliced
-    out of one 2-D view; only a change of count costs a Python step.
+    out of one 2-D view, so only a change of count costs a Python step.
+    Returns (counts, flat elements, number of words used); ValueError when the
+    array ends early.  Shared by the binary and the text reader.
     """
-    words = np.frombuffer(buf, bo + ("i4" if signed else "u4"), (end - pos) // 4, pos)
     counts_out = []
     flat_out = []
-    i = 0  # word index
+    i = 0
     remaining = n
     block = 64
+    total = len(words)
     while remaining:
-        if i >= len(words):
-            raise Mismatch
+        if i >= total:
+            raise ValueError("records run past the end of the data")
         c = int(words[i])
         length = 1 + abs(c)
-        k = min(remaining, (len(words) - i) // length, block)
+        k = min(remaining, (total - i) // length, block)
         if k <= 0:
-            raise Mismatch
+            raise ValueError("records run past the end of the data")
         rows = words[i:i + k * length].reshape(k, length)
         bad = np.flatnonzero(rows[:, 0] != c)
         run = int(bad[0]) if bad.size else k
-        if run == 0:  # pragma: no cover - rows[0,0] == c by construction
-            raise Mismatch
         counts_out.append(np.full(run, c, np.int64))
         flat_out.append(rows[:run, 1:].reshape(-1))
         i += run * length
@@ -302,8 +316,8 @@ def _uniform_u32_records(buf, pos: int, end: int, n: int, bo: str, signed: bool)
     if len(flat_out) == 1:
         flat = flat_out[0]
     else:
-        flat = np.concatenate(flat_out) if flat_out else np.zeros(0, np.uint32)
-    return counts, np.ascontiguousarray(flat).view(bo + "u4") if signed else flat, pos + 4 * i
+        flat = np.concatenate(flat_out) if flat_out else words[:0]
+    return counts, flat, i
 
 
 def attribute_array_shape(attr_type: int, position: int, parent) -> tuple[int, int, str]:
@@ -351,7 +365,10 @@ class EncodeError(ValueError):
 
 def encode_layout(layout: Layout, fields: dict[str, Any], bo: str, parent=None) -> list[bytes]:
     """Encode field values; count fields that count an array are taken from the array."""
-    values = dict(fields)
+    try:
+        values = derive_counts(layout, fields)
+    except (KeyError, TypeError) as exc:
+        raise EncodeError(f"missing or malformed field {exc}") from None
     out: list[bytes] = []
     for f in layout.fields:
         prim = f.primitive
@@ -359,9 +376,6 @@ def encode_layout(layout: Layout, fields: dict[str, Any], bo: str, parent=None) 
         value = values.get(f.name)
         if value is None:
             raise EncodeError(f"missing field {f.name}")
-        if f.is_array and f.count and f.count.isidentifier() and f.count in values and kind not in ("attrvalues",):
-            n_actual = len(value)
-            values[f.count] = n_actual  # derived count
         if kind == "string":
             data = bytes(value) + b"\0"
             out.append(data + b"\0" * (pad4(len(data)) - len(data)))

@@ -133,11 +133,13 @@ class BinaryReader:
         hdr = self.hdr
         out: list[Node] = []
         lists = [out]
+        paths = [path]  # path of the group whose members lists[-1] holds (the sequence's own path at first)
         groups: list[Node] = []
         while end - pos >= 8:
             code, size = hdr.unpack_from(data, pos)
             if code == 0 and depth == 0:
-                self.note(WARNING, "type code 0 found: treated as the end of the object data", pos)
+                self.note(WARNING, f"type code 0 found: treated as the end of the objects; the {len(data) - pos} bytes from "
+                                   "here on are kept as trailing data", pos)
                 self.stop_at = pos
                 return out, pos
             body = pos + 8
@@ -153,11 +155,12 @@ class BinaryReader:
                 node.layout = "truncated"
                 lists[-1].append(node)
                 return out, end
-            here = path + (str(len(lists[-1])) if len(lists) == 1 else f"m{len(lists[-1])}",)
+            here = paths[-1] + (str(len(lists[-1])) if len(lists) == 1 else f"m{len(lists[-1])}",)
             if code == C_ENDG:
                 if groups:
                     groups.pop()
                     lists.pop()
+                    paths.pop()
                 else:
                     self.note(WARNING, "EndGroup without a matching BeginGroup (kept)", pos, here)
                     lists[-1].append(Node(CATALOGUE["EndGroup"], {}, loc=pos))
@@ -171,6 +174,8 @@ class BinaryReader:
                 if group.members is not None:
                     groups.append(group)
                     lists.append(group.members)
+                    paths.append(here)
+                paths.append(here)
             else:
                 lists[-1].append(self._read_object(code, pos, body, obj_end, depth, here, lists[-1]))
             pos = obj_end
@@ -274,10 +279,8 @@ class BinaryReader:
             else:
                 reason = f"its {end - body} data bytes fit none of its layouts"
             self.note(WARNING, f"{t.name} could not be decoded ({reason}); kept verbatim", pos, path)
-        node = Node(t, {}, raw=bytes(self.data[body:end]), loc=pos)
-        if code != t.code or t.custom:
-            node.code = signed32(code)
-        return node
+        return UnknownNode(code=signed32(code), name=t.name if t.custom else None, raw=bytes(self.data[body:end]),
+                           byteorder=self._order, loc=pos)
 
     def _read_unknown_binary_carrier(self, pos: int, body: int, end: int, path: tuple) -> Node:
         t = CATALOGUE["UnknownBinary"]

@@ -29,8 +29,7 @@ def code_to_tag(code: int) -> str:
     raw = (code & 0xFFFFFFFF).to_bytes(4, "big")
     if all(0x20 <= b < 0x7F for b in raw):
         return raw.decode("latin-1")
-    signed = code - (1 << 32) if code & 0x80000000 else code
-    return str(signed)
+    return str(signed32(code))
 
 
 def signed32(code: int) -> int:

@@ -53,3 +53,12 @@ def _array_fits(f: Field, value) -> bool:
     if limit is None or not isinstance(value, np.ndarray) or value.size == 0:
         return True
     return bool(value.min() >= 0 and value.max() <= limit)
+
+
+def derive_counts(layout: Layout, fields: dict) -> dict:
+    """Field values with every count field set from the array it counts (edits change arrays, not counts)."""
+    values = dict(fields)
+    for f in layout.fields:
+        if f.is_array and f.count and f.count.isidentifier() and f.count in values and f.primitive.scalar != "attrvalues":
+            values[f.count] = len(values[f.name])
+    return values

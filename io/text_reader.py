@@ -1,0 +1,427 @@
+"""Text 3DMF reader, tolerant in the ways of the checklist in §2.10 of the format digest.
+
+Structure is read with a small recursive-descent parser: an object is an
+optional label, a type name (everything up to ``(``; custom names contain
+spaces, commas and colons), then its data.  Containers and BeginGroup hold
+objects; every other known type is a leaf whose data span is decoded with the
+catalogue.  Unknown names are kept with their source text.  Anything that
+leaves the rest of the file readable is a finding with line:column.
+"""
+from __future__ import annotations
+
+from threedmf.model.catalogue_data import CATALOGUE
+from threedmf.model.document import Document, TocInfo
+from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
+from threedmf.model.node import Node, Ref, UnknownNode
+from threedmf.model.primitives import ENUM_LOOKUP
+
+from .text_codec import decode_layout_text
+from .text_lex import LEAF_STOP_RE, NAME_CHUNK_RE, SKIP_RE, BadNumber, LineMap, Mismatch, Tok, Values, token_number
+
+MAX_DEPTH = 256
+
+
+class _EndOfSequence(Exception):
+    pass
+
+
+class TextReader:
+    def __init__(self, data: bytes):
+        self.data = data
+        self.text = data.decode("latin-1")
+        self.n = len(self.text)
+        self.pos = 0
+        self.lines = LineMap(data)
+        self.findings: list[Finding] = []
+        self.labels: dict[str, Node] = {}
+        self.refs: list[Ref] = []
+        self.toc_entries: dict[int, str] = {}
+        self.toc_label: str | None = None
+        self.toc_seen: list[tuple[str | None, TocInfo]] = []
+        self.last_trimesh: Node | None = None
+        self.types: dict[int, str] = {}  # custom codes declared by Type objects (for UnknownBinary carriers)
+        self.depth = 0
+
+    # -- diagnostics ---------------------------------------------------------------
+    def loc(self, offset: int) -> Location:
+        line, col = self.lines.locate(offset)
+        return Location(offset=offset, line=line, column=col)
+
+    def note(self, severity: str, message: str, offset: int, path: tuple = ()) -> None:
+        self.findings.append(Finding(severity, message, "/".join(path), self.loc(offset)))
+
+    def fail(self, message: str, offset: int) -> ThreeDMFError:
+        return ThreeDMFError(message, self.loc(offset))
+
+    # -- lexical helpers ---------------------------------------------------------------
+    def skip(self) -> None:
+        self.pos = SKIP_RE.match(self.text, self.pos).end()
+
+    def read_head(self) -> tuple[str | None, str, int] | None:
+        """Label and type name of the next object, leaving pos after its ``(``; None at ``)`` or end."""
+        self.skip()
+        if self.pos >= self.n or self.text[self.pos] == ")":
+            return None
+        start = self.pos
+        parts = []
+        text = self.text
+        while True:
+            m = NAME_CHUNK_RE.match(text, self.pos)
+            parts.append(m.group())
+            self.pos = m.end()
+            if self.pos >= self.n:
+                raise _EndOfSequence(start)
+            ch = text[self.pos]
+            if ch == "#":
+                self.pos = SKIP_RE.match(text, self.pos).end()
+                parts.append(" ")
+                continue
+            if ch == "(":
+                self.pos += 1
+                break
+            raise _EndOfSequence(start)  # ')' or '"' where a name was expected
+        words = " ".join(parts).split()
+        label = None
+        while len(words) > 1 and words[0].endswith(":"):
+            label = words[0][:-1]
+            words = words[1:]
+        name = " ".join(words)
+        return label, name, start
+
+    def leaf_end(self, start: int) -> int:
+        """Offset of the ``)`` that closes a leaf object whose data starts at ``start``."""
+        text = self.text
+        close = text.find(")", start)
+        if close < 0:
+            raise self.fail("end of file inside an object (missing ')')", start)
+        segment = text[start:close]
+        if '"' not in segment and "#" not in segment and "(" not in segment:
+            return close
+        depth = 0
+        for m in LEAF_STOP_RE.finditer(text, start):
+            tok = m.group()
+            if tok == "(":
+                depth += 1
+            elif tok == ")":
+                if depth == 0:
+                    return m.start()
+                depth -= 1
+        raise self.fail("end of file inside an object (missing ')')", start)
+
+    # -- entry point ------------------------------------------------------------------
+    def read(self) -> Document:
+        self.skip()
+        head_pos = self.pos
+        try:
+            head = self.read_head()
+        except _EndOfSequence:
+            head = None
+        if head is None or head[1].lower() != "3dmetafile":
+            raise self.fail("not a text 3DMF file (expected '3DMetafile ( major minor flags tocLabel> )')", head_pos)
+        end = self.leaf_end(self.pos)
+        values = Values.from_span(self.data, self.text, self.pos, end)
+        doc = Document(encoding="text", byteorder="big")
+        try:
+            major = int(values.next_number())
+            minor = int(values.next_number())
+            flags = 0
+            tok = values.next()
+            while True:
+                if isinstance(tok, Tok):
+                    if tok != "|":
+                        v = ENUM_LOOKUP["MetafileFlags"].get(tok.lower())
+                        flags |= v if v is not None else int(token_number(tok))
+                else:
+                    flags |= int(tok)
+                nxt = values.peek()
+                if nxt == "|" or tok == "|":
+                    tok = values.next()
+                    continue
+                break
+            toc = values.next() if not values.at_end() else None
+        except Mismatch:
+            raise self.fail("malformed 3DMetafile header", head_pos) from None
+        doc.version = (major, minor)
+        doc.flags = flags
+        if isinstance(toc, Tok) and toc.endswith(">"):
+            self.toc_label = toc[:-1]
+        self.pos = end + 1
+        self.stream = bool(flags & 1)
+        roots = self.read_sequence(top=True, path=())
+        doc.roots = roots
+        self.finish(doc)
+        doc.findings = self.findings
+        return doc
+
+    # -- sequences -------------------------------------------------------------------------
+    def read_sequence(self, top: bool, path: tuple, opened_at: int | None = None, outer_open: int = 0) -> list[Node]:
+        """Objects up to the closing ``)`` (or the end of the file, at top level).
+
+        ``outer_open`` counts groups still open in enclosing scopes: an EndGroup
+        met inside a container that opened no group of its own means the
+        container lacks its ``)`` (a real Quesa sample does this), so the
+        container is closed there and the EndGroup left for the group.
+        """
+        out: list[Node] = []
+        lists = [out]
+        paths = [path]  # path of the group whose members lists[-1] holds (the sequence's own path at first)
+        groups: list[tuple[Node, int]] = []
+        while True:
+            try:
+                head = self.read_head()
+            except _EndOfSequence as stop:
+                at = stop.args[0]
+                self.note(ERROR, f"unexpected text {self.text[at:at + 20].split()[0]!r} where an object was expected; "
+                                 "the rest of this scope is skipped", at, path)
+                self.pos = self._skip_to_close(at) if not top else self.n
+                break
+            if head is None:
+                if self.pos >= self.n:
+                    if not top:
+                        self.note(ERROR, "Container not closed before the end of the file (closed here)",
+                                  opened_at if opened_at is not None else self.n, path)
+                    break
+                # ')' closes this scope
+                if top:
+                    self.note(WARNING, "unmatched ')' at top level (ignored)", self.pos, path)
+                    self.pos += 1
+                    continue
+                self.pos += 1
+                break
+            label, name, start = head
+            key = name.lower()
+            here = paths[-1] + (str(len(lists[-1])) if len(lists) == 1 else f"m{len(lists[-1])}",)
+            if key == "endgroup" and not groups and not top and outer_open:
+                self.note(ERROR, "Container not closed before EndGroup (missing ')'; closed here)", start, path)
+                self.pos = start
+                break
+            if key == "endgroup":
+                end = self.leaf_end(self.pos)
+                self.pos = end + 1
+                if groups:
+                    groups.pop()
+                    lists.pop()
+                    paths.pop()
+                else:
+                    self.note(WARNING, "EndGroup without a matching BeginGroup (kept)", start, here)
+                    lists[-1].append(Node(CATALOGUE["EndGroup"], {}, loc=start))
+                continue
+            if key == "tableofcontents":
+                self.read_toc(label, start, here, top, len(out))
+                continue
+            if key == "begingroup":
+                group = self.read_begin_group(start, here, outer_open + len(groups))
+                self._label(group, label, start)
+                lists[-1].append(group)
+                groups.append((group, start))
+                lists.append(group.members)
+                paths.append(here)
+                continue
+            node = self.read_object(name, key, start, here, outer_open + len(groups))
+            self._label(node, label, start)
+            lists[-1].append(node)
+        for g, at in groups:
+            g.closed = False
+            self.note(WARNING, f"group not closed by EndGroup before the end of the {'file' if top else 'container'}", at, path)
+        return out
+
+    def _skip_to_close(self, at: int) -> int:
+        depth = 0
+        for m in LEAF_STOP_RE.finditer(self.text, at):
+            tok = m.group()
+            if tok == "(":
+                depth += 1
+            elif tok == ")":
+                if depth == 0:
+                    return m.end()
+                depth -= 1
+        return self.n
+
+    def _label(self, node: Node, label: str | None, start: int) -> None:
+        if label:
+            node.label = label
+            if label in self.labels:
+                self.note(INFO, f"label {label!r} defined twice; the later one wins", start)
+            self.labels[label] = node
+
+    # -- objects --------------------------------------------------------------------------------
+    def read_object(self, name: str, key: str, start: int, path: tuple, open_groups: int) -> Node:
+        if key == "container":
+            return self.read_container(start, path, open_groups)
+        if key == "reference":
+            end = self.leaf_end(self.pos)
+            values = Values.from_span(self.data, self.text, self.pos, end)
+            self.pos = end + 1
+            try:
+                ref_id = int(values.next_number())
+                if not values.at_end():
+                    raise Mismatch
+            except Mismatch:
+                self.note(WARNING, "malformed Reference (kept verbatim)", start, path)
+                return UnknownNode(name=name, text=self.text[start:end], loc=start)
+            ref = Ref(None, ref_id, loc=start)
+            self.refs.append(ref)
+            return ref
+        if key == "3dmetafile":
+            self.note(WARNING, "a second 3DMetafile header inside the file (kept verbatim)", start, path)
+        t = CATALOGUE.lookup_name(name)
+        body = self.pos
+        if t is None or t.structural:
+            end = self._skip_to_close(body) - 1
+            self.pos = end + 1
+            self.note(INFO, f"unknown object type {name!r} kept verbatim", start, path)
+            return UnknownNode(name=name, text=self.text[body:end], loc=start)
+        end = self.leaf_end(body)
+        self.pos = end + 1
+        try:
+            values = Values.from_span(self.data, self.text, body, end)
+        except BadNumber as exc:
+            self.note(WARNING, f"bad number {exc.token!r} in {t.name} (object kept verbatim)", exc.pos, path)
+            return UnknownNode(name=name, text=self.text[body:end], loc=start)
+        if t.name == "UnknownBinary":
+            return self.read_unknown_binary(values, name, body, end, start, path)
+        if t.name == "UnknownText":
+            return self.read_unknown_text(values, name, body, end, start, path)
+        parent = self.last_trimesh if t.name == "AttributeArray" else None
+        node = self.decode(t, values, parent, name, body, end, start, path)
+        if t.name == "TriMesh" and node.type is t:
+            self.last_trimesh = node
+        elif t.name == "Type" and node.type is t:
+            self.types[node.fields["typeID"]] = node.fields["name"].decode("latin-1")
+        return node
+
+    def decode(self, t, values: Values, parent, name: str, body: int, end: int, start: int, path: tuple) -> Node:
+        for layout in t.layouts:
+            mark = values.mark()
+            try:
+                fields = decode_layout_text(layout, values, parent)
+            except (Mismatch, ValueError, KeyError, OverflowError):
+                values.reset(mark)
+                continue
+            if not layout.fields and len(t.layouts) > 1:
+                fields = t.defaults()
+            return Node(t, fields, layout=layout.name, loc=start)
+        if not t.layouts:
+            return UnknownNode(name=t.name, text=self.text[body:end], loc=start)
+        reason = "no TriMesh before it" if t.name == "AttributeArray" and parent is None else "its values fit none of its layouts"
+        at = values.position() or start
+        self.note(WARNING, f"{t.name} could not be decoded ({reason}); kept verbatim", at if at > start else start, path)
+        return UnknownNode(name=name, text=self.text[body:end], loc=start)
+
+    def read_unknown_binary(self, values: Values, name: str, body: int, end: int, start: int, path: tuple) -> Node:
+        t = CATALOGUE["UnknownBinary"]
+        try:
+            fields = decode_layout_text(t.layouts[0], values)
+        except (Mismatch, ValueError):
+            self.note(WARNING, "malformed UnknownBinary object kept verbatim", start, path)
+            return UnknownNode(name=name, text=self.text[body:end], loc=start)
+        code = fields["objectType"]
+        node = UnknownNode(code=code, name=self.types.get(code), raw=fields["objectData"].tobytes(),
+                           byteorder="little" if fields["byteOrder"] == 1 else "big", loc=start)
+        return node
+
+    def read_unknown_text(self, values: Values, name: str, body: int, end: int, start: int, path: tuple) -> Node:
+        t = CATALOGUE["UnknownText"]
+        try:
+            fields = decode_layout_text(t.layouts[0], values)
+        except (Mismatch, ValueError):
+            self.note(WARNING, "malformed UnknownText object kept verbatim", start, path)
+            return UnknownNode(name=name, text=self.text[body:end], loc=start)
+        return UnknownNode(name=fields["typeName"].decode("latin-1"), text=fields["contents"].decode("latin-1"), loc=start)
+
+    def read_container(self, start: int, path: tuple, open_groups: int = 0) -> Node:
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise self.fail("containers nested too deeply", start)
+        inner = self.read_sequence(top=False, path=path, opened_at=start, outer_open=open_groups)
+        self.depth -= 1
+        if not inner:
+            self.note(WARNING, "empty Container (kept)", start, path)
+            return UnknownNode(name="Container", text="", loc=start)
+        root = inner[0]
+        root.children.extend(inner[1:])
+        root.boxed = True
+        root.loc = start
+        return root
+
+    def read_begin_group(self, start: int, path: tuple, open_groups: int = 0) -> Node:
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise self.fail("groups nested too deeply", start)
+        inner = self.read_sequence(top=False, path=path, opened_at=start, outer_open=open_groups)
+        self.depth -= 1
+        if not inner or inner[0].members is None:
+            self.note(WARNING, "BeginGroup does not start with a group object; read as a plain Group", start, path)
+            return Node(CATALOGUE["Group"], {}, inner, [], loc=start)
+        group = inner[0]
+        group.children.extend(inner[1:])
+        group.loc = start
+        return group
+
+    # -- table of contents -----------------------------------------------------------------
+    def read_toc(self, label: str | None, start: int, path: tuple, top: bool, index: int) -> None:
+        end = self.leaf_end(self.pos)
+        values = Values.from_span(self.data, self.text, self.pos, end)
+        self.pos = end + 1
+        info = TocInfo(position=index if top else None)
+        try:
+            nxt = values.next()
+            info.ref_seed = int(values.next_number())
+            info.type_seed = int(values.next_number())
+            info.entry_type = int(values.next_number())
+            values.next_number()  # entry size: carried along in text
+            n = int(values.next_number())
+            entries = {}
+            for _ in range(n):
+                ref_id = int(values.next_number())
+                target = values.next()
+                if not isinstance(target, Tok) or not target.endswith(">"):
+                    raise Mismatch
+                if info.entry_type == 1:
+                    # the type name may have spaces (custom types): take tokens up to the next number
+                    while isinstance(values.peek(), Tok):
+                        values.next()
+                entries[ref_id] = target[:-1]
+            if not values.at_end():
+                raise Mismatch
+        except (Mismatch, ValueError):
+            self.note(WARNING, "malformed TableOfContents ignored; references through it stay unresolved", start, path)
+            return
+        self.toc_seen.append((label, info))
+        self.toc_entries.update(entries)
+        del nxt  # the next-TOC label: chained text TOCs are merged by reading every TableOfContents
+
+    def finish(self, doc: Document) -> None:
+        """Resolve references and TOC entries through labels (after the whole file is read)."""
+        if self.toc_seen:
+            ours = [info for label, info in self.toc_seen if label is not None and label == self.toc_label] or \
+                   [info for _, info in self.toc_seen]
+            doc.toc = ours[0]
+            doc.toc.chained = len(self.toc_seen)
+        lower = None
+        for ref_id, label in self.toc_entries.items():
+            node = self.labels.get(label)
+            if node is None:
+                if lower is None:
+                    lower = {k.lower(): v for k, v in self.labels.items()}
+                node = lower.get(label.lower())
+            if node is None:
+                self.note(WARNING, f"table of contents entry {ref_id} names label {label!r}, which no object carries", 0)
+                continue
+            node.in_toc = True
+            node.ref_id = ref_id
+            self.toc_entries[ref_id] = node  # type: ignore[assignment]
+        for ref in self.refs:
+            target = self.toc_entries.get(ref.ref_id)
+            if not isinstance(target, Node):
+                self.note(WARNING, f"Reference {ref.ref_id} is not in the table of contents (left unresolved)", ref.loc)
+                continue
+            if target is ref:
+                self.note(WARNING, f"Reference {ref.ref_id} points at itself (left unresolved)", ref.loc)
+                continue
+            ref.target = target
+
+
+def read_text(data: bytes) -> Document:
+    return TextReader(data).read()
+

@@ -1,0 +1,289 @@
+"""Text 3DMF writer in the QuickDraw 3D style (format digest §2.11).
+
+One object per line when short; multi-line data indented one tab deeper;
+labels only on shared objects (with a TOC at the end); strings escaped; hex
+blobs 16 bytes per line; floats in the shortest form that reads back to the
+same float32 bits.  Bulk arrays are formatted by numpy in one pass.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from threedmf.model.catalogue import RAGGED, Field
+from threedmf.model.document import Document
+from threedmf.model.findings import WARNING, Finding
+from threedmf.model.layouts import choose_layout, derive_counts
+from threedmf.model.node import Node, Ref, UnknownNode
+from threedmf.model.primitives import PRIMITIVES, flag_keywords
+
+from .binary_codec import attribute_array_shape, Mismatch as BinaryMismatch
+from .binary_writer import WriteError
+from .refs import plan_references
+from .text_codec import format_float, format_scalar
+
+try:
+    from .numtext import format_numbers as _format_numbers
+except ImportError:  # pragma: no cover - only while numtext is absent
+    _format_numbers = None
+
+LINE_LIMIT = 72
+
+
+def format_block(arr: np.ndarray, kind: str, per_line: int, indent: str) -> str:
+    """Numbers laid out ``per_line`` to a line, each line indented and ending in a newline."""
+    flat = np.asarray(arr).reshape(-1)
+    if flat.size == 0:
+        return ""
+    if kind[0] == "f":
+        if kind == "f4" and _format_numbers is not None:
+            return _format_numbers(flat.astype(np.float32), "f32", per_line, indent, "\n")
+        strs = [format_float(float(v), kind) for v in flat.tolist()]
+    else:
+        if _format_numbers is not None:
+            return _format_numbers(flat.astype(np.int64), "int", per_line, indent, "\n")
+        strs = [str(v) for v in flat.astype(np.int64).tolist()]
+    lines = [indent + " ".join(strs[i:i + per_line]) + "\n" for i in range(0, len(strs), per_line or len(strs))]
+    return "".join(lines)
+
+
+def hex_block(data: bytes, indent: str) -> str:
+    h = data.hex().upper()
+    return "".join(f"{indent}0x{h[i:i + 32]}\n" for i in range(0, len(h), 32))
+
+
+class TextWriter:
+    def __init__(self, doc: Document):
+        self.doc = doc
+        self.plan = plan_references(doc)
+        self.out: list[str] = []
+        self.findings: list[Finding] = []
+        self.written: set[int] = set()
+        self.labels: dict[int, str] = {}
+        self.counter = 0
+        self.last_trimesh: Node | None = None
+        self._make_labels()
+
+    def _make_labels(self) -> None:
+        taken: set[str] = {"tableofcontents0", "tableofcontents1"}
+        for key, node in self.plan.nodes.items():
+            label = node.label
+            if not label or label in taken or not all(c.isalnum() or c in "_-." for c in label):
+                label = None
+            if label is None:
+                base = "".join(c for c in node.type_name.lower() if c.isalnum()) or "object"
+                while True:
+                    self.counter += 1
+                    label = f"{base}{self.counter}"
+                    if label not in taken:
+                        break
+            taken.add(label)
+            self.labels[key] = label
+
+    def write(self) -> list[str]:
+        doc = self.doc
+        flags = flag_keywords("MetafileFlags", doc.flags) or str(doc.flags)
+        self.out.append(f"3DMetafile ( {doc.version[0]} {doc.version[1]} {flags} tableofcontents0> )\n")
+        toc_at = self.plan.toc_position
+        for i, node in enumerate(doc.roots):
+            if i == toc_at:
+                self.write_toc()
+            self.write_node(node, 0, (str(i),))
+        if toc_at is not None and toc_at >= len(doc.roots):
+            self.write_toc()
+        if doc.trailing:
+            self.findings.append(Finding(WARNING, f"{len(doc.trailing)} trailing bytes after the last object cannot be "
+                                                  "represented in text and were not written"))
+        return self.out
+
+    # -- objects --------------------------------------------------------------------------
+    def write_node(self, node: Node, depth: int, path: tuple) -> None:
+        ind = "\t" * depth
+        if isinstance(node, Ref):
+            target = node.target
+            if target is None:
+                self.out.append(f"{ind}Reference ( {node.ref_id or 0} )\n")
+                return
+            if self.doc.is_stream or (id(target) in self.plan.inline_at_ref and id(target) not in self.written):
+                self.plan.inline_at_ref.discard(id(target))
+                self.write_node(target, depth, path + ("r",))
+                return
+            self.out.append(f"{ind}Reference ( {self.plan.ids[id(target)]} )\n")
+            return
+        key = id(node)
+        if key in self.plan.ids:
+            if key in self.written:
+                self.out.append(f"{ind}Reference ( {self.plan.ids[key]} )\n")
+                return
+            self.out.append(f"{ind}{self.labels[key]}:\n")
+        self.written.add(key)
+        if node.members is not None:
+            self.out.append(f"{ind}BeginGroup (\n")
+            self.write_plain(node, depth + 1, path)
+            for i, child in enumerate(node.children):
+                self.write_node(child, depth + 1, path + (f"c{i}",))
+            self.out.append(f"{ind})\n")
+            for i, member in enumerate(node.members):
+                self.write_node(member, depth + 1, path + (f"m{i}",))
+            if node.closed:
+                self.out.append(f"{ind}EndGroup ( )\n")
+            return
+        if node.is_container:
+            self.out.append(f"{ind}Container (\n")
+            self.write_plain(node, depth + 1, path)
+            for i, child in enumerate(node.children):
+                self.write_node(child, depth + 1, path + (f"c{i}",))
+            self.out.append(f"{ind})\n")
+            return
+        self.write_plain(node, depth, path)
+
+    def write_plain(self, node: Node, depth: int, path: tuple) -> None:
+        ind = "\t" * depth
+        if isinstance(node, UnknownNode):
+            self.write_unknown(node, ind)
+            return
+        t = node.type
+        layout = choose_layout(t, node.fields, node.layout)
+        if layout is None:
+            if t.layouts:
+                raise WriteError(f"{'/'.join(path)}: {t.name} values fit none of its layouts")
+            self.out.append(f"{ind}{t.name} ( )\n")
+            return
+        try:
+            pieces = self.format_fields(node, layout, ind + "\t")
+        except (KeyError, ValueError, TypeError) as exc:
+            raise WriteError(f"{'/'.join(path)}: {t.name}: {exc}") from None
+        if t.name == "TriMesh":
+            self.last_trimesh = node
+        inline = [p for p in pieces if not p.endswith("\n")]
+        if len(inline) == len(pieces) and sum(len(p) + 1 for p in pieces) + len(ind) + len(t.name) < LINE_LIMIT:
+            body = " ".join(pieces)
+            self.out.append(f"{ind}{t.name} ( {body} )\n" if body else f"{ind}{t.name} ( )\n")
+            return
+        self.out.append(f"{ind}{t.name} (\n")
+        line: list[str] = []
+        for p in pieces:
+            if p.endswith("\n"):
+                if line:
+                    self.out.append(ind + "\t" + " ".join(line) + "\n")
+                    line = []
+                self.out.append(p)
+            else:
+                line.append(p)
+        if line:
+            self.out.append(ind + "\t" + " ".join(line) + "\n")
+        self.out.append(f"{ind})\n")
+
+    def format_fields(self, node: Node, layout, ind: str) -> list[str]:
+        """Inline tokens (no newline) and pre-formatted blocks (ending in a newline)."""
+        values = derive_counts(layout, node.fields)
+        pieces: list[str] = []
+        for f in layout.fields:
+            v = values[f.name]
+            prim = f.primitive
+            kind = prim.scalar
+            if not f.is_array:
+                pieces.append(format_scalar(v, f))
+                continue
+            if kind == "raw":
+                data = np.asarray(v, np.uint8).tobytes()
+                if len(data) != f.count_of(values):
+                    raise ValueError(f"{f.name} holds {len(data)} bytes, its count says {f.count_of(values)}")
+                if data:
+                    pieces.append(hex_block(data, ind))
+            elif kind == "ragged":
+                pieces.append(self.format_ragged(f, v, ind))
+            elif kind == "attrvalues":
+                pieces.append(self.format_attr_values(node, values, v, ind))
+            else:
+                arr = np.asarray(v)
+                n = f.count_of(values)
+                per = prim.components
+                if arr.size != n * per:
+                    raise ValueError(f"{f.name} holds {arr.size // max(per, 1)} elements, its count says {n}")
+                pieces.append(format_block(arr, "f4" if kind == "f4" else ("f8" if kind == "f8" else "int"), per, ind))
+        return [p for p in pieces if p != ""]
+
+    def format_ragged(self, f: Field, value, ind: str) -> str:
+        spec = RAGGED[f.ragged]
+        elem = PRIMITIVES[spec.element]
+        counts = np.asarray(value.counts, np.int64)
+        lengths = np.abs(counts)
+        flat = np.asarray(value.values)
+        if elem.components > 1 or spec.heads:
+            out = []
+            off = 0
+            vals = flat.reshape(-1, elem.components) if elem.components > 1 else flat
+            for i, c in enumerate(counts.tolist()):
+                heads = " ".join(str(int(value.heads[h][i])) for h in spec.heads)
+                k = abs(c)
+                chunk = vals[off:off + k]
+                off += k
+                if elem.components > 1:
+                    out.append(f"{ind}{c}\n" + format_block(chunk, "f4", elem.components, ind))
+                else:
+                    items = " ".join(str(int(x)) for x in chunk.tolist())
+                    out.append(f"{ind}{heads} {c} {items}\n".replace("  ", " "))
+            return "".join(out)
+        # Mesh faces: one record per line, formatted in runs of equal length
+        out = []
+        start = 0
+        off = 0
+        n = len(counts)
+        while start < n:
+            L = lengths[start]
+            change = np.flatnonzero(lengths[start:] != L)
+            stop = start + (int(change[0]) if change.size else n - start)
+            k = stop - start
+            block = np.empty((k, 1 + L), np.int64)
+            block[:, 0] = counts[start:stop]
+            block[:, 1:] = flat[off:off + k * L].reshape(k, L)
+            out.append(format_block(block, "int", 1 + int(L), ind))
+            off += k * int(L)
+            start = stop
+        return "".join(out)
+
+    def format_attr_values(self, node: Node, values: dict, v, ind: str) -> str:
+        try:
+            n, comps, vkind = attribute_array_shape(values["attributeType"], values["positionOfArray"], self.last_trimesh)
+        except BinaryMismatch:
+            raise ValueError("AttributeArray without a TriMesh before it") from None
+        arr = np.asarray(v)
+        if arr.size != n * comps:
+            raise ValueError(f"AttributeArray holds {arr.size} values, its TriMesh needs {n * comps}")
+        text = format_block(arr, "f4" if vkind == "f4" else "int", max(comps, 1), ind)
+        if values.get("useArrayFlag"):
+            use = np.asarray(values.get("useArray", np.ones(n, np.uint8)))
+            text += format_block(use, "int", 16, ind)
+        return text
+
+    def write_unknown(self, node: UnknownNode, ind: str) -> None:
+        if node.raw is not None:
+            code = node.code if node.code is not None else 0
+            order = "LittleEndian" if node.byteorder == "little" else "BigEndian"
+            body = hex_block(node.raw, ind + "\t")
+            self.out.append(f"{ind}UnknownBinary ( {code} {len(node.raw)} {order}\n{body}{ind})\n")
+            return
+        self.out.append(f"{ind}{node.name} ({node.text})\n")
+
+    # -- table of contents -------------------------------------------------------------------
+    def write_toc(self) -> None:
+        plan = self.plan
+        entries = plan.toc_entries()
+        if not entries or self.doc.is_stream:
+            return
+        lines = ["tableofcontents0:\n", "TableOfContents (\n", "\ttableofcontents1>\n",
+                 f"\t{plan.ref_seed}\n\t{plan.type_seed}\n\t{plan.entry_type}\n\t{16 if plan.entry_type == 1 else 12}\n",
+                 f"\t{len(entries)}\n"]
+        for ref_id, node in entries:
+            lines.append(f"\t{ref_id} {self.labels[id(node)]}>\n")
+            if plan.entry_type == 1:
+                lines.append(f"\t{node.type_name}\n")
+        lines.append(")\n")
+        self.out.extend(lines)
+
+
+def encode_text(doc: Document) -> tuple[list[bytes], list[Finding]]:
+    writer = TextWriter(doc)
+    parts = writer.write()
+    return ["".join(parts).encode("latin-1")], writer.findings
+
