@@ -14,6 +14,7 @@ from threedmf.model.catalogue_data import CATALOGUE
 from threedmf.model.document import Document, TocInfo
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
 from threedmf.model.node import Node, Ref, UnknownNode
+from threedmf.model.validate import validate
 
 from .binary_codec import Context, Mismatch, decode_layout
 
@@ -48,6 +49,7 @@ class BinaryReader:
         self.toc_entries: dict[int, tuple[int, int]] = {}
         self.toc_offsets: set[int] = set()
         self.stop_at: int | None = None
+        self.toc_index: int | None = None
         self.last_trimesh: Node | None = None  # AttributeArray sizes come from "the TriMesh most recently read"
 
     # -- diagnostics -------------------------------------------------------
@@ -76,13 +78,15 @@ class BinaryReader:
             doc.toc = self._read_toc_chain(toc_location)
         roots, end = self._read_sequence(24, len(data), 0, ())
         doc.roots = roots
-        if doc.toc is not None and doc.toc.position is None:
-            doc.toc.position = len(roots)
+        if doc.toc is not None:
+            doc.toc.position = len(roots) if self.toc_index is None else self.toc_index
         if end < len(data):
             doc.trailing = bytes(data[end:])
             if self.stop_at is None:
                 self.note(WARNING, f"{len(data) - end} bytes after the last object (kept as trailing data)", end)
         self._resolve_refs(doc)
+        for path, node, severity, message in validate(doc):
+            self.note(severity, message, node.loc, path)
         doc.findings = self.findings
         return doc
 
@@ -167,7 +171,8 @@ class BinaryReader:
                 if size:
                     self.note(WARNING, f"EndGroup with {size} data bytes (ignored)", pos, here)
             elif code == C_TOC and depth == 0 and pos in self.toc_offsets:
-                pass  # regenerated on save; its place is remembered below
+                if self.toc_index is None and len(lists) == 1:
+                    self.toc_index = len(out)  # regenerated on save, at the same place
             elif code == C_BGNG:
                 group = self._read_begin_group(pos, body, obj_end, depth, here)
                 lists[-1].append(group)
@@ -175,9 +180,8 @@ class BinaryReader:
                     groups.append(group)
                     lists.append(group.members)
                     paths.append(here)
-                paths.append(here)
             else:
-                lists[-1].append(self._read_object(code, pos, body, obj_end, depth, here, lists[-1]))
+                lists[-1].append(self._read_object(code, pos, body, obj_end, depth, here))
             pos = obj_end
         if groups:
             for g in groups:
@@ -204,7 +208,7 @@ class BinaryReader:
         self.by_offset[pos] = group
         return group
 
-    def _read_object(self, code: int, pos: int, body: int, end: int, depth: int, path: tuple, siblings: list) -> Node:
+    def _read_object(self, code: int, pos: int, body: int, end: int, depth: int, path: tuple) -> Node:
         data = self.data
         if code == C_CNTR:
             if depth >= MAX_DEPTH:

@@ -13,6 +13,7 @@ from threedmf.model.catalogue_data import CATALOGUE
 from threedmf.model.document import Document, TocInfo
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
 from threedmf.model.node import Node, Ref, UnknownNode
+from threedmf.model.validate import validate
 from threedmf.model.primitives import ENUM_LOOKUP
 
 from .text_codec import decode_layout_text
@@ -150,6 +151,8 @@ class TextReader:
         roots = self.read_sequence(top=True, path=())
         doc.roots = roots
         self.finish(doc)
+        for path, node, severity, message in validate(doc):
+            self.note(severity, message, node.loc if node.loc is not None else 0, path)
         doc.findings = self.findings
         return doc
 
