@@ -11,7 +11,7 @@ import struct
 
 from threedmf.model.catalogue import code_to_tag, fourcc, signed32
 from threedmf.model.catalogue_data import CATALOGUE
-from threedmf.model.document import Document, TocInfo
+from threedmf.model.document import Document, TocInfo, child_path
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
 from threedmf.model.node import Node, Ref, UnknownNode
 from threedmf.model.validate import validate
@@ -159,7 +159,7 @@ class BinaryReader:
                 node.layout = "truncated"
                 lists[-1].append(node)
                 return out, end
-            here = paths[-1] + (str(len(lists[-1])) if len(lists) == 1 else f"m{len(lists[-1])}",)
+            here = child_path(paths[-1], len(lists[-1]), len(lists) > 1, depth == 0)
             if code == C_ENDG:
                 if groups:
                     groups.pop()

@@ -10,7 +10,7 @@ leaves the rest of the file readable is a finding with line:column.
 from __future__ import annotations
 
 from threedmf.model.catalogue_data import CATALOGUE
-from threedmf.model.document import Document, TocInfo
+from threedmf.model.document import Document, TocInfo, child_path
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
 from threedmf.model.node import Node, Ref, UnknownNode
 from threedmf.model.validate import validate
@@ -193,7 +193,7 @@ class TextReader:
                 break
             label, name, start = head
             key = name.lower()
-            here = paths[-1] + (str(len(lists[-1])) if len(lists) == 1 else f"m{len(lists[-1])}",)
+            here = child_path(paths[-1], len(lists[-1]), len(lists) > 1, top)
             if key == "endgroup" and not groups and not top and outer_open:
                 self.note(ERROR, "Container not closed before EndGroup (missing ')'; closed here)", start, path)
                 self.pos = start

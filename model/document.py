@@ -118,3 +118,16 @@ class Document:
 
 def path_str(path: Path) -> str:
     return "/".join(path)
+
+
+def child_path(scope: Path, index: int, in_group: bool, top: bool) -> Path:
+    """Path of the ``index``-th object read in a scope, as :meth:`Document.walk` names it.
+
+    In a container (or BeginGroup) the first object is the root itself and the
+    rest are its children; inside a group the objects are members.
+    """
+    if in_group:
+        return scope + (f"m{index}",)
+    if top:
+        return scope + (str(index),)
+    return scope if index == 0 else scope + (f"c{index - 1}",)

@@ -1,0 +1,252 @@
+"""The ``3dmf`` command line: info, tree, validate, convert (and the editor, when installed).
+
+Non-GUI commands import only the model and io layers (no Qt, no VTK), so they
+start fast and run on machines without a display.  Every failure is one line
+on stderr, never a traceback: exit 1 for unreadable or invalid input, 2 for
+usage problems.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_ERRORS, EXIT_USAGE = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="3dmf", description="Inspect, validate and convert QuickDraw 3D Metafiles (3DMF).")
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    s = sub.add_parser("info", help="header, encoding, object counts, bounds and findings of a file")
+    s.add_argument("file")
+
+    s = sub.add_parser("tree", help="the object tree, indented")
+    s.add_argument("file")
+    s.add_argument("--depth", type=_non_negative, default=None, metavar="N", help="show N levels below the top (0 = top level only)")
+
+    s = sub.add_parser("validate", help="report findings as FILE:LINE:COL: severity: message (exit 1 on errors)")
+    s.add_argument("files", nargs="+", metavar="FILE")
+    s.add_argument("--quiet", "-q", action="store_true", help="report errors only")
+
+    s = sub.add_parser("convert", help="write a file as text or binary 3DMF (atomically; the input is never touched)")
+    s.add_argument("input", metavar="IN")
+    s.add_argument("output", metavar="OUT")
+    enc = s.add_mutually_exclusive_group(required=True)
+    enc.add_argument("--text", dest="encoding", action="store_const", const="text")
+    enc.add_argument("--binary", dest="encoding", action="store_const", const="binary")
+    s.add_argument("--little-endian", action="store_true", help="binary only: write byte-swapped (FMD3) little-endian")
+
+    s = sub.add_parser("edit", help="open the desktop editor (optionally on FILE)")
+    s.add_argument("file", nargs="?")
+    return p
+
+
+def _non_negative(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError("must be 0 or more")
+    return value
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("threedmf-studio")
+    except Exception:  # not installed (running from a checkout)
+        return "0.1.0"
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    handler = {"info": cmd_info, "tree": cmd_tree, "validate": cmd_validate, "convert": cmd_convert, "edit": cmd_edit}[args.command]
+    try:
+        return handler(args)
+    except KeyboardInterrupt:
+        print("3dmf: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # `3dmf tree big.3dmf | head`
+        try:
+            sys.stdout.close()
+        except Exception:
+            pass
+        return EXIT_OK
+
+
+def _load(path: str):
+    """Read a file or print one line and return None."""
+    from threedmf.io import ThreeDMFError, read
+
+    try:
+        return read(path)
+    except ThreeDMFError as exc:
+        where = str(exc.location)
+        message = exc.message[len(path) + 2:] if exc.message.startswith(f"{path}: ") else exc.message
+        print(f"3dmf: {path}{':' + where if where else ''}: error: {message}", file=sys.stderr)
+        return None
+
+
+def cmd_info(args) -> int:
+    doc = _load(args.file)
+    if doc is None:
+        return EXIT_ERRORS
+    from threedmf.model.primitives import flag_keywords
+    from threedmf.model.summary import document_bounds
+
+    size = os.path.getsize(args.file)
+    out = [f"file:      {args.file} ({size:,} bytes)",
+           f"encoding:  {doc.encoding}" + (f", {doc.byteorder}-endian" if doc.encoding == "binary" else ""),
+           f"version:   {doc.version[0]}.{doc.version[1]}",
+           f"flags:     {flag_keywords('MetafileFlags', doc.flags) or doc.flags}"]
+    counts = doc.type_counts()
+    total = sum(counts.values())
+    refs = counts.get("Reference", 0)
+    out.append(f"objects:   {total:,} ({len(doc.roots)} at top level, {refs} references)")
+    if doc.toc is not None:
+        out.append(f"toc:       entry type {doc.toc.entry_type}, {doc.toc.chained} table(s)")
+    if doc.trailing:
+        out.append(f"trailing:  {len(doc.trailing):,} bytes after the last object (kept on binary save)")
+    bounds = document_bounds(doc)
+    if bounds is not None:
+        lo, hi = bounds
+        out.append("bounds:    min (" + " ".join(f"{v:.6g}" for v in lo) + ")  max (" + " ".join(f"{v:.6g}" for v in hi) + ")"
+                   "  [object coordinates, transforms not applied]")
+    out.append("types:")
+    width = max((len(k) for k in counts), default=0)
+    for name, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])):
+        out.append(f"  {name:<{width}}  {n:>8,}")
+    errors = sum(1 for f in doc.findings if f.severity == "error")
+    warnings = sum(1 for f in doc.findings if f.severity == "warning")
+    out.append(f"findings:  {errors} error(s), {warnings} warning(s), {len(doc.findings) - errors - warnings} note(s)")
+    for f in doc.findings:
+        out.append("  " + f.format(args.file))
+    print("\n".join(out))
+    return EXIT_OK
+
+
+def cmd_tree(args) -> int:
+    doc = _load(args.file)
+    if doc is None:
+        return EXIT_ERRORS
+    from threedmf.model.summary import describe
+
+    lines = []
+    for path, node in doc.walk():
+        depth = len(path) - 1
+        if args.depth is not None and depth > args.depth:
+            continue
+        step = path[-1]
+        role = "" if step.isdigit() else ("member " if step[0] == "m" else "")
+        label = f"{node.label}: " if node.label else ""
+        summary = describe(node)
+        lines.append(f"{'  ' * depth}{role}{label}{node.type_name}{'  ' + summary if summary else ''}")
+        if len(lines) >= 4096:
+            sys.stdout.write("\n".join(lines) + "\n")
+            lines.clear()
+    sys.stdout.write("\n".join(lines) + ("\n" if lines else ""))
+    return EXIT_OK
+
+
+def cmd_validate(args) -> int:
+    from threedmf.io import ThreeDMFError, read
+    from threedmf.model.findings import ERROR, Finding, Location
+    from threedmf.model.validate import validate
+
+    any_errors = False
+    for path in args.files:
+        try:
+            doc = read(path)
+        except ThreeDMFError as exc:
+            print(exc.as_finding().format(path))
+            any_errors = True
+            continue
+        findings = list(doc.findings)
+        seen = {(f.path, f.message) for f in findings}
+        for p, node, severity, message in validate(doc, deep=True):
+            key = ("/".join(p), message)
+            if key not in seen:  # checks skipped on open because the mesh is large
+                loc = _location_of(doc, node)
+                findings.append(Finding(severity, message, key[0], loc if loc is not None else Location()))
+        for f in findings:
+            if f.severity == ERROR:
+                any_errors = True
+            if not args.quiet or f.severity == ERROR:
+                print(f.format(path))
+    return EXIT_ERRORS if any_errors else EXIT_OK
+
+
+def _location_of(doc, node):
+    from threedmf.model.findings import Location
+
+    if node.loc is None:
+        return None
+    if doc.encoding == "binary":
+        return Location(offset=node.loc)
+    if doc.path:
+        from threedmf.io.text_lex import LineMap
+
+        line, col = LineMap(Path(doc.path).read_bytes()).locate(node.loc)
+        return Location(offset=node.loc, line=line, column=col)
+    return None
+
+
+def cmd_convert(args) -> int:
+    if args.little_endian and args.encoding != "binary":
+        print("3dmf: error: --little-endian applies to --binary output only", file=sys.stderr)
+        return EXIT_USAGE
+    src, dst = Path(args.input), Path(args.output)
+    if dst.exists() and src.exists():
+        try:
+            if os.path.samefile(src, dst):
+                print(f"3dmf: error: OUT is the same file as IN ({dst}); convert never overwrites its input", file=sys.stderr)
+                return EXIT_USAGE
+        except OSError:
+            pass
+    if dst.is_dir():
+        print(f"3dmf: error: {dst} is a folder; give a file name", file=sys.stderr)
+        return EXIT_USAGE
+    if not dst.parent.exists() and str(dst.parent):
+        print(f"3dmf: error: cannot write {dst}: folder {dst.parent} does not exist", file=sys.stderr)
+        return EXIT_ERRORS
+    doc = _load(args.input)
+    if doc is None:
+        return EXIT_ERRORS
+    from threedmf.io import write
+    from threedmf.io.binary_writer import WriteError
+
+    try:
+        notes = write(doc, dst, encoding=args.encoding, byteorder="little" if args.little_endian else "big")
+    except WriteError as exc:
+        print(f"3dmf: error: cannot write {dst}: {exc}", file=sys.stderr)
+        return EXIT_ERRORS
+    except OSError as exc:
+        print(f"3dmf: error: cannot write {dst}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_ERRORS
+    for f in notes:
+        print(f"3dmf: {dst}: {f.severity}: {f.message}", file=sys.stderr)
+    return EXIT_OK
+
+
+def cmd_edit(args) -> int:
+    try:
+        from threedmf.editor.app import run
+    except ImportError as exc:
+        print(f"3dmf: error: the editor is not available ({exc})", file=sys.stderr)
+        return EXIT_ERRORS
+    return run(args.file)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
