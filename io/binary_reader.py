@@ -12,6 +12,7 @@ import struct
 from threedmf.model.catalogue import code_to_tag, fourcc, signed32
 from threedmf.model.catalogue_data import CATALOGUE
 from threedmf.model.document import Document, TocInfo, child_path
+from threedmf.model.layouts import complete_fields
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
 from threedmf.model.node import Node, Ref, UnknownNode
 from threedmf.model.validate import validate
@@ -271,8 +272,7 @@ class BinaryReader:
                 values = decode_layout(layout, self.data, body, end, self.bo, ctx)
             except (Mismatch, struct.error, ValueError, OverflowError, KeyError):
                 continue
-            if not layout.fields and len(t.layouts) > 1:
-                values = t.defaults()
+            values = complete_fields(t, layout, values)
             node = Node(t, values, layout=layout.name, loc=pos)
             if code != t.code or t.custom:
                 node.code = signed32(code)

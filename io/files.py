@@ -51,7 +51,7 @@ def read_bytes(data: bytes, name: str = "") -> Document:
 
 
 def _looks_text(data: bytes) -> bool:
-    return all(b in b"\t\r\n" or 0x20 <= b < 0x7F for b in data[:64])
+    return bool(data) and all(b in b"\t\r\n" or 0x20 <= b < 0x7F for b in data[:64])
 
 
 def read(path: str | os.PathLike) -> Document:

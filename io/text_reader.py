@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from threedmf.model.catalogue_data import CATALOGUE
 from threedmf.model.document import Document, TocInfo, child_path
+from threedmf.model.layouts import complete_fields
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
 from threedmf.model.node import Node, Ref, UnknownNode
 from threedmf.model.validate import validate
@@ -301,9 +302,7 @@ class TextReader:
             except (Mismatch, ValueError, KeyError, OverflowError):
                 values.reset(mark)
                 continue
-            if not layout.fields and len(t.layouts) > 1:
-                fields = t.defaults()
-            return Node(t, fields, layout=layout.name, loc=start)
+            return Node(t, complete_fields(t, layout, fields), layout=layout.name, loc=start)
         if not t.layouts:
             return UnknownNode(name=t.name, text=self.text[body:end], loc=start)
         reason = "no TriMesh before it" if t.name == "AttributeArray" and parent is None else "its values fit none of its layouts"

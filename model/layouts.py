@@ -62,3 +62,19 @@ def derive_counts(layout: Layout, fields: dict) -> dict:
         if f.is_array and f.count and f.count.isidentifier() and f.count in values and f.primitive.scalar != "attrvalues":
             values[f.count] = len(values[f.name])
     return values
+
+
+def complete_fields(t: ObjectType, layout: Layout, values: dict) -> dict:
+    """Give an object read in an older or shorter layout the fields of the full one.
+
+    A 1.0 cone has no u/v limits and a zero-size Box no data at all; the model
+    always holds the full set (with the spec's defaults), so evaluation and the
+    property panels never see a partial object.  Only layouts whose fields are
+    a subset of the first layout's are completed (not PointLight's two
+    attenuation forms, which are alternatives).
+    """
+    full = t.layouts[0]
+    if layout is full or not set(layout.field_names) <= set(full.field_names):
+        return values
+    out = {f.name: values[f.name] if f.name in values else default_value(f) for f in full.fields}
+    return out
