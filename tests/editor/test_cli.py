@@ -1,0 +1,147 @@
+"""The ``3dmf`` command line, run as a user runs it (a subprocess), plus in-process checks."""
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import REPO_ROOT, corpus_root
+from threedmf.io import read
+from threedmf.model import first_difference
+
+SAMPLE = REPO_ROOT / "editor" / "samples" / "sample.3dmf"
+CORPUS = corpus_root()
+
+
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "threedmf.editor.cli", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=120)
+
+
+def corpus(name: str) -> Path:
+    path = CORPUS / name
+    if not path.exists():
+        pytest.skip(f"3DMF corpus not found at {CORPUS} (set THREEDMF_CORPUS)")
+    return path
+
+
+def assert_clean_failure(result: subprocess.CompletedProcess, code: int) -> None:
+    assert result.returncode == code, (result.returncode, result.stderr)
+    assert "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+
+
+def test_info_on_the_sample():
+    result = run("info", SAMPLE)
+    assert result.returncode == 0, result.stderr
+    out = result.stdout
+    assert "encoding:  text" in out and "version:   1.6" in out
+    assert "TriMesh" in out and "bounds:" in out and "findings:  0 error(s)" in out
+
+
+def test_info_on_a_binary_file_counts_types():
+    result = run("info", corpus("jwwalker_Quesa__nurb.3DMF"))
+    assert result.returncode == 0
+    assert "binary, big-endian" in result.stdout
+    lines = {line.split()[0]: line.split()[-1] for line in result.stdout.splitlines() if line.startswith("  ") and len(line.split()) == 2}
+    assert lines["Marker"] == "9" and lines["Reference"] == "8"
+
+
+def test_tree_depth():
+    full = run("tree", SAMPLE).stdout.splitlines()
+    top = run("tree", SAMPLE, "--depth", "0").stdout.splitlines()
+    assert top == ["ViewHints", "DisplayGroup"]
+    assert len(full) > 20 and any(line.startswith("    ") for line in full)
+    assert any("Reference  -> AttributeSet shinyred" in line for line in full)
+
+
+def test_validate_formats_and_exit_codes(tmp_path: Path):
+    ok = run("validate", SAMPLE)
+    assert ok.returncode == 0 and ok.stdout == ""
+    bad_text = corpus("jwwalker_Quesa__WriteSwitchStyle.3dmf")
+    result = run("validate", bad_text, corpus("jorio_Nanosaur__Diloph.3dmf"))
+    assert result.returncode == 1
+    lines = result.stdout.splitlines()
+    assert any(line.startswith(f"{bad_text}:122:2: error: Container not closed") for line in lines), lines
+    assert any(":@82483: warning:" in line for line in lines), lines
+    warn_only = run("validate", corpus("quesa-test-models/jwwalker_Quesa__Geometry_Box_GeoWarn0.3dmf"))
+    assert warn_only.returncode == 0 and ": warning: Box is degenerate" in warn_only.stdout
+    garbage = tmp_path / "junk.3dmf"
+    garbage.write_bytes(b"not a metafile")
+    result = run("validate", garbage)
+    assert result.returncode == 1 and result.stdout.startswith(f"{garbage}:1:1: error: not a 3DMF file")
+
+
+def test_convert_is_atomic_and_never_touches_the_input(tmp_path: Path):
+    src = corpus("jorio_Bugdom__Foot.3dmf")
+    before = hashlib.sha256(src.read_bytes()).hexdigest()
+    out_text = tmp_path / "foot.txt.3dmf"
+    out_bin = tmp_path / "foot.le.3dmf"
+    assert run("convert", src, out_text, "--text").returncode == 0
+    assert run("convert", out_text, out_bin, "--binary", "--little-endian").returncode == 0
+    assert out_bin.read_bytes()[:4] == b"FMD3"
+    assert first_difference(read(src), read(out_bin)) is None
+    assert run("convert", out_bin, tmp_path / "foot.3dmf", "--binary").returncode == 0
+    assert (tmp_path / "foot.3dmf").read_bytes() == src.read_bytes(), "LE -> BE restores the original bytes"
+    assert hashlib.sha256(src.read_bytes()).hexdigest() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["foot.3dmf", "foot.le.3dmf", "foot.txt.3dmf"], "no temp files left"
+
+
+def test_convert_refuses_to_overwrite_its_input(tmp_path: Path):
+    copy = tmp_path / "a.3dmf"
+    copy.write_bytes(SAMPLE.read_bytes())
+    assert_clean_failure(run("convert", copy, copy, "--binary"), 2)
+    assert copy.read_bytes() == SAMPLE.read_bytes()
+
+
+def test_failed_convert_keeps_an_existing_output(tmp_path: Path):
+    target = tmp_path / "out.3dmf"
+    target.write_bytes(b"precious")
+    bad = tmp_path / "bad.3dmf"
+    bad.write_bytes(b"3DMF\x00\x00")
+    assert_clean_failure(run("convert", bad, target, "--binary"), 1)
+    assert target.read_bytes() == b"precious"
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root can write into read-only folders")
+def test_convert_into_a_read_only_folder_fails_cleanly(tmp_path: Path):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o500)
+    try:
+        assert_clean_failure(run("convert", SAMPLE, folder / "x.3dmf", "--binary"), 1)
+    finally:
+        folder.chmod(0o700)
+
+
+@pytest.mark.parametrize("args, code", [
+    (("info", "/no/such/file.3dmf"), 1),
+    (("tree", "/"), 1),
+    (("convert", "a.3dmf", "b.3dmf"), 2),
+    (("convert", "a.3dmf", "b.3dmf", "--text", "--little-endian"), 2),
+    (("tree", "x", "--depth", "-1"), 2),
+    (("frobnicate",), 2),
+    ((), 2),
+])
+def test_bad_paths_and_arguments_give_one_line(args, code):
+    assert_clean_failure(run(*args), code)
+
+
+def test_non_gui_commands_do_not_import_qt_or_vtk():
+    code = ("import sys, io, contextlib\n"
+            "from threedmf.editor.cli import main\n"
+            f"with contextlib.redirect_stdout(io.StringIO()): main(['info', {str(SAMPLE)!r}])\n"
+            "bad = [m for m in sys.modules if m.startswith(('PySide6', 'vtk', 'pyvista', 'qtpy'))]\n"
+            "assert not bad, bad\n")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+
+
+def test_convert_below_a_file_fails_cleanly(tmp_path: Path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert_clean_failure(run("convert", SAMPLE, blocker / "x.3dmf", "--binary"), 1)
