@@ -77,6 +77,27 @@ def decode_layout(layout: Layout, buf: bytes, pos: int, end: int, bo: str, ctx: 
     return values
 
 
+def fixed_size(layout: Layout) -> int | None:
+    """Data size of a layout whose every field has a fixed width and count, else None."""
+    total = 0
+    for f in layout.fields:
+        width = f.primitive.fixed_size
+        if width is None or (f.count is not None and not f.count.isdigit()):
+            return None
+        total += width * (int(f.count) if f.count else 1)
+    return total
+
+
+def record_dtype(layout: Layout, bo: str) -> np.dtype:
+    """A numpy record type for header + data of a fixed layout, to decode runs of objects at once."""
+    parts = [("_code", bo + "u4"), ("_size", bo + "u4")]
+    for f in layout.fields:
+        prim = f.primitive
+        shape = tuple(s for s in ((int(f.count) if f.count else 0), prim.components if prim.components > 1 else 0) if s)
+        parts.append((f.name, bo + prim.scalar, shape) if shape else (f.name, bo + prim.scalar))
+    return np.dtype(parts)
+
+
 class _Plan:
     """Decoders for one layout and byte order, built once."""
 

@@ -9,15 +9,17 @@ from __future__ import annotations
 
 import struct
 
+import numpy as np
+
 from threedmf.model.catalogue import code_to_tag, fourcc, signed32
 from threedmf.model.catalogue_data import CATALOGUE
 from threedmf.model.document import Document, TocInfo, child_path
 from threedmf.model.layouts import complete_fields
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
-from threedmf.model.node import Node, Ref, UnknownNode
+from threedmf.model.node import Node, Ref, UnknownNode, make_node
 from threedmf.model.validate import validate
 
-from .binary_codec import Context, Mismatch, decode_layout
+from .binary_codec import Context, Mismatch, decode_layout, fixed_size, record_dtype
 
 C_CNTR = fourcc("cntr")
 C_BGNG = fourcc("bgng")
@@ -51,6 +53,10 @@ class BinaryReader:
         self.toc_offsets: set[int] = set()
         self.stop_at: int | None = None
         self.toc_index: int | None = None
+        self.run_layouts: dict = {}
+        self.stacked: dict[str, list] = {}  # runs decoded as arrays, handed to validation
+        self.by_type: dict[str, list[Node]] = {}  # decoded nodes by type name, handed to validation
+        self.toc_targets: set[int] = set()
         self.last_trimesh: Node | None = None  # AttributeArray sizes come from "the TriMesh most recently read"
 
     # -- diagnostics -------------------------------------------------------
@@ -77,6 +83,7 @@ class BinaryReader:
             self.note(WARNING, f"unsupported metafile version {major}.{minor}", 8)
         if toc_location:
             doc.toc = self._read_toc_chain(toc_location)
+            self.toc_targets = {off for off, _ in self.toc_entries.values()}
         roots, end = self._read_sequence(24, len(data), 0, ())
         doc.roots = roots
         if doc.toc is not None:
@@ -86,7 +93,7 @@ class BinaryReader:
             if self.stop_at is None:
                 self.note(WARNING, f"{len(data) - end} bytes after the last object (kept as trailing data)", end)
         self._resolve_refs(doc)
-        for path, node, severity, message in validate(doc):
+        for path, node, severity, message in validate(doc, stacked=self.stacked, by_type=self.by_type):
             self.note(severity, message, node.loc, path)
         doc.findings = self.findings
         return doc
@@ -182,6 +189,13 @@ class BinaryReader:
                     lists.append(group.members)
                     paths.append(here)
             else:
+                run = self._run_layout(code, size)
+                if run is not None:
+                    nodes = self._read_run(run, code, size, pos, end)
+                    if nodes:
+                        lists[-1].extend(nodes)
+                        pos += len(nodes) * (8 + size)
+                        continue
                 lists[-1].append(self._read_object(code, pos, body, obj_end, depth, here))
             pos = obj_end
         if groups:
@@ -191,12 +205,98 @@ class BinaryReader:
                                f"{'file' if depth == 0 else 'container'}", pos, path)
         return out, pos
 
+    # -- runs of identical fixed-size objects ------------------------------------
+    def _run_layout(self, code: int, size: int):
+        """The layout every object with this code and size decodes with, when that is certain without reading it."""
+        key = (code, size)
+        cached = self.run_layouts.get(key, False)
+        if cached is not False:
+            return cached
+        result = None
+        t = CATALOGUE.by_code.get(code)
+        if t is not None and not t.custom and code not in (C_TYPE, C_ATAR, C_UKBN, C_UKTX, C_RFRN, C_CNTR, C_TOC):
+            for layout in t.layouts:
+                fixed = fixed_size(layout)
+                if fixed is None:
+                    break  # a variable layout comes first: only a real decode can tell
+                if fixed == size:
+                    if layout.when is None:
+                        result = (t, layout, record_dtype(layout, self.bo))
+                    break
+        self.run_layouts[key] = result
+        return result
+
+    def _read_run(self, run, code: int, size: int, pos: int, end: int) -> list[Node]:
+        """Decode a run of objects with identical headers in one numpy pass (100k Triangles in a row)."""
+        stride = 8 + size
+        available = (end - pos) // stride
+        if available < 16:
+            return []
+        heads = np.frombuffer(self.data, np.dtype([("c", self.bo + "u4"), ("s", self.bo + "u4"), ("b", f"V{size}")]),
+                              available, pos)
+        n = 0
+        chunk = 64
+        while n < available:
+            part = heads[n:n + chunk]
+            ok = (part["c"] == code) & (part["s"] == size)
+            if not ok.all():
+                n += int(np.argmin(ok))
+                break
+            n += len(part)
+            chunk *= 4
+        if n < 16:
+            return []
+        t, layout, dtype = run
+        records = np.frombuffer(self.data, dtype, n, pos)
+        columns = []
+        for f in layout.fields:
+            col = records[f.name]
+            if f.is_array:
+                columns.append(col)  # per-object views into the file buffer
+            elif f.primitive.components > 1:
+                columns.append([tuple(v) for v in col.tolist()])
+            else:
+                columns.append(col.tolist())
+        names = layout.field_names
+        name = layout.name
+        complete = layout is not t.layouts[0]
+        nodes: list[Node] = []
+        append = nodes.append
+        new = object.__new__
+        locs = range(pos, pos + n * stride, stride)
+        if len(columns) == 1 and not complete:
+            only = names[0]
+            rows = zip(locs, columns[0])
+            for loc, value in rows:  # the hot loop: 100k Triangles in a row are common
+                node = new(Node)
+                node.type = t
+                node.fields = {only: value}
+                node.children = []
+                node.layout = name
+                node.loc = loc
+                append(node)
+        else:
+            for loc, values in zip(locs, zip(*columns) if columns else ((),) * n):
+                fields = dict(zip(names, values))
+                append(make_node(t, complete_fields(t, layout, fields) if complete else fields, name, loc))
+        if t.category == "group":
+            for node in nodes:
+                node.members = []
+        self.by_type.setdefault(t.name, []).extend(nodes)
+        self.stacked.setdefault(t.name, []).append((nodes, {f.name: records[f.name] for f in layout.fields if f.is_array}))
+        if self.toc_targets:
+            for i in range(n):
+                off = pos + i * stride
+                if off in self.toc_targets:
+                    self.by_offset[off] = nodes[i]
+        return nodes
+
     @property
     def _order(self) -> str:
         return "big" if self.bo == ">" else "little"
 
     def _read_begin_group(self, pos: int, body: int, end: int, depth: int, path: tuple) -> Node:
-        if depth >= MAX_DEPTH:
+        if depth >= MAX_DEPTH or len(path) > MAX_DEPTH:  # path: also counts groups left open (BeginGroup without EndGroup)
             raise ThreeDMFError("objects nested too deeply", Location(offset=pos))
         inner, _ = self._read_sequence(body, end, depth + 1, path)
         if not inner or inner[0].members is None:
@@ -241,10 +341,11 @@ class BinaryReader:
                 t = CATALOGUE.lookup_name(name)
                 if t is not None and not t.custom:
                     t = None
-        if code == C_UKBN:
-            return self._read_unknown_binary_carrier(pos, body, end, path)
-        if code == C_UKTX:
-            return self._read_unknown_text_carrier(pos, body, end, path)
+        if code in (C_UKBN, C_UKTX):
+            carrier = self._read_unknown_binary_carrier if code == C_UKBN else self._read_unknown_text_carrier
+            node = carrier(pos, body, end, path)
+            self.by_offset[pos] = node  # a carried unknown object may be the target of a Reference too
+            return node
         if t is None:
             if scode >= 0:
                 self.note(INFO, f"unknown object type {code_to_tag(code)!r} ({end - body} bytes) kept verbatim", pos, path)
@@ -266,14 +367,16 @@ class BinaryReader:
         return node
 
     def _decode(self, t, code: int, pos: int, body: int, end: int, path: tuple, parent) -> Node:
-        ctx = Context(parent)
+        ctx = Context(parent) if parent is not None else None
         for layout in t.layouts:
             try:
                 values = decode_layout(layout, self.data, body, end, self.bo, ctx)
             except (Mismatch, struct.error, ValueError, OverflowError, KeyError):
                 continue
-            values = complete_fields(t, layout, values)
-            node = Node(t, values, layout=layout.name, loc=pos)
+            if layout is not t.layouts[0]:
+                values = complete_fields(t, layout, values)
+            node = make_node(t, values, layout.name, pos)
+            self.by_type.setdefault(t.name, []).append(node)
             if code != t.code or t.custom:
                 node.code = signed32(code)
             return node

@@ -1,8 +1,10 @@
 """File-level entry points: detect the encoding, read, and write atomically."""
 from __future__ import annotations
 
+import gc
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterable
 
@@ -32,6 +34,28 @@ def read_bytes(data: bytes, name: str = "") -> Document:
     kind = detect_encoding(data)
     if kind is None:
         raise ThreeDMFError("not a 3DMF file (it starts with neither '3DMF' nor '3DMetafile')", Location(offset=0, line=1, column=1) if _looks_text(data) else Location(offset=0))
+    with _no_gc():
+        return _read(kind, data)
+
+
+@contextmanager
+def _no_gc():
+    """Pause the cyclic garbage collector while building a tree.
+
+    A reader makes hundreds of thousands of nodes and no reference cycles;
+    the collector would rescan them all at every generation threshold, which
+    costs as much as the parsing itself.
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
+def _read(kind: str, data: bytes) -> Document:
     try:
         if kind == "binary":
             from .binary_reader import read_binary
@@ -77,11 +101,13 @@ def encode(doc: Document, encoding: str = "binary", byteorder: str = "big") -> t
     if encoding == "binary":
         from .binary_writer import encode_binary
 
-        return encode_binary(doc, byteorder)
+        with _no_gc():
+            return encode_binary(doc, byteorder)
     if encoding == "text":
         from .text_writer import encode_text
 
-        return encode_text(doc)
+        with _no_gc():
+            return encode_text(doc)
     raise ValueError(f"encoding must be 'binary' or 'text', not {encoding!r}")
 
 

@@ -13,13 +13,21 @@ import re
 import numpy as np
 
 WS = " \t\r\n\f\v,"
-SKIP_RE = re.compile(r"(?:[\s,]+|#[^\r\n]*)*")
+try:  # possessive (Python 3.11+): the plain form keeps a backtracking entry per comment line (~400 bytes each)
+    SKIP_RE = re.compile(r"(?:[\s,]+|#[^\r\n]*)*+")
+except re.error:  # pragma: no cover - Python 3.10
+    SKIP_RE = re.compile(r"(?:[\s,]+|#[^\r\n]*)*")
 NAME_CHUNK_RE = re.compile(r"[^()#\"]*")
-TOKEN_RE = re.compile(r'"(?:[^"\\]|\\.)*"?|#[^\r\n]*|\||[^\s,"#|()]+', re.S)
-SPECIAL_RE = re.compile(r"[^\s,]*[^\s,0-9eE+\-.][^\s,]*")
+TOKEN_RE = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"?|#[^\r\n]*|\||[^\s,"#|()]+', re.S)
 NUMBER_RE = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\Z")
-LEAF_STOP_RE = re.compile(r'"(?:[^"\\]|\\.)*"|#[^\r\n]*|[()]', re.S)
+LEAF_STOP_RE = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"|#[^\r\n]*|[()]', re.S)
 COMMENT_RE = re.compile(r"#[^\r\n]*")
+COMMENT_B_RE = re.compile(rb"#[^\r\n]*")
+SPECIAL_CHAR_RE = re.compile(rb"[^\s,0-9eE+.\-]")  # a byte no number contains
+SPECIAL_CHAR_S_RE = re.compile(r"[^\s,0-9eE+.\-]")
+TOKEN_END_RE = re.compile(rb"[^\s,]*")
+WORD_RE = re.compile(r"[^\s,]+")
+_SEPARATORS = frozenset(b" \t\r\n\f\v,")
 SMALL_SPAN = 512
 
 try:  # vectorised number parser (io/numtext.py)
@@ -92,29 +100,77 @@ class Values:
 
     @classmethod
     def from_span(cls, data: bytes, text: str, start: int, end: int) -> "Values":
-        span = text[start:end]
+        """Split ``data[start:end]`` into number runs and tokens.
+
+        Non-numeric tokens are found by searching for a character no number
+        contains (a fast C scan), so a 70 MB run of numbers is handed to the
+        vectorised parser in large pieces without any per-number Python step.
+        """
+        if end - start < SMALL_SPAN:
+            return cls._small(data, text, start, end)
         items: list = []
-        if '"' in span:
+        if data.find(b'"', start, end) >= 0:
             _tokens_slow(data, text, start, end, items)
             return cls(items)
         buf, base = data, 0
-        if "#" in span:
+        if data.find(b"#", start, end) >= 0:
             # comments become blanks of the same length so offsets stay true
+            buf = COMMENT_B_RE.sub(lambda m: b" " * len(m.group()), data[start:end])
+            base = start
+        last = start
+        for tok_start, tok_end in _special_tokens(buf, start - base, end - base):
+            tok_start += base
+            tok_end += base
+            if tok_start > last:
+                items.append(_numbers(buf, base, last, tok_start))
+            tok = text[tok_start:tok_end]
+            if "|" in tok and tok != "|":
+                _split_bars(tok, tok_start, items)
+            else:
+                items.append(Tok(tok, tok_start))
+            last = tok_end
+        if last < end:
+            items.append(_numbers(buf, base, last, end))
+        return cls([it for it in items if not (isinstance(it, np.ndarray) and it.size == 0)])
+
+    @classmethod
+    def _small(cls, data: bytes, text: str, start: int, end: int) -> "Values":
+        """Short spans (most objects): str.split and float(), cheaper than any numpy call."""
+        span = text[start:end]
+        if '"' in span:
+            items: list = []
+            _tokens_slow(data, text, start, end, items)
+            return cls(items)
+        if "#" in span:
             span = COMMENT_RE.sub(lambda m: " " * len(m.group()), span)
-            buf, base = span.encode("latin-1"), start
-        last = 0
-        for m in SPECIAL_RE.finditer(span):
-            if m.start() > last and not span[last:m.start()].isspace():
-                items.append(_numbers(buf, base, start + last, start + m.start()))
+        if "," in span:
+            span = span.replace(",", " ")
+        if not SPECIAL_CHAR_S_RE.search(span):
+            words = span.split()
+            if "_" not in span:
+                try:
+                    return cls([np.array(list(map(float, words)), np.float64)] if words else [])
+                except ValueError:
+                    pass
+        items = []
+        run: list[float] = []
+        for m in WORD_RE.finditer(span):
             tok = m.group()
+            if NUMBER_RE.match(tok):
+                run.append(float(tok))
+                continue
+            if not SPECIAL_CHAR_S_RE.search(tok):
+                raise BadNumber(start + m.start(), tok)
+            if run:
+                items.append(np.array(run, np.float64))
+                run = []
             if "|" in tok and tok != "|":
                 _split_bars(tok, start + m.start(), items)
             else:
                 items.append(Tok(tok, start + m.start()))
-            last = m.end()
-        if last < len(span) and not span[last:].isspace():
-            items.append(_numbers(buf, base, start + last, end))
-        return cls([it for it in items if not (isinstance(it, np.ndarray) and it.size == 0)])
+        if run:
+            items.append(np.array(run, np.float64))
+        return cls(items)
 
     # -- cursor ---------------------------------------------------------------
     def mark(self) -> tuple[int, int]:
@@ -204,6 +260,24 @@ def token_number(tok: str) -> float:
     if low.lstrip("+-") in ("inf", "infinity", "nan"):
         return float(low)
     raise Mismatch
+
+
+def _special_tokens(buf: bytes, start: int, end: int):
+    """(start, end) of each whitespace-delimited token in ``buf[start:end]`` that cannot be a number."""
+    pos = start
+    search = SPECIAL_CHAR_RE.search
+    match_end = TOKEN_END_RE.match
+    while True:
+        m = search(buf, pos, end)
+        if m is None:
+            return
+        p = m.start()
+        s = p
+        while s > start and buf[s - 1] not in _SEPARATORS:
+            s -= 1
+        e = match_end(buf, p, end).end()
+        yield s, e
+        pos = e
 
 
 def _split_bars(tok: str, pos: int, items: list) -> None:

@@ -27,6 +27,7 @@ except ImportError:  # pragma: no cover - only while numtext is absent
     _format_numbers = None
 
 LINE_LIMIT = 72
+VECTOR_MIN = 256  # below this many numbers, per-number Python formatting is cheaper than a numpy pass
 
 
 def format_block(arr: np.ndarray, kind: str, per_line: int, indent: str) -> str:
@@ -34,12 +35,13 @@ def format_block(arr: np.ndarray, kind: str, per_line: int, indent: str) -> str:
     flat = np.asarray(arr).reshape(-1)
     if flat.size == 0:
         return ""
+    big = flat.size >= VECTOR_MIN and _format_numbers is not None
     if kind[0] == "f":
-        if kind == "f4" and _format_numbers is not None:
+        if kind == "f4" and big:
             return _format_numbers(flat.astype(np.float32), "f32", per_line, indent, "\n")
-        strs = [format_float(float(v), kind) for v in flat.tolist()]
+        strs = [format_float(v, kind) for v in flat.astype(np.float32 if kind == "f4" else np.float64).tolist()]
     else:
-        if _format_numbers is not None:
+        if big:
             return _format_numbers(flat.astype(np.int64), "int", per_line, indent, "\n")
         strs = [str(v) for v in flat.astype(np.int64).tolist()]
     lines = [indent + " ".join(strs[i:i + per_line]) + "\n" for i in range(0, len(strs), per_line or len(strs))]
@@ -277,7 +279,10 @@ class TextWriter:
         for ref_id, node in entries:
             lines.append(f"\t{ref_id} {self.labels[id(node)]}>\n")
             if plan.entry_type == 1:
-                lines.append(f"\t{node.type_name}\n")
+                # a verbatim binary object is written as UnknownBinary; its own type name may be a number
+                # ("-1"), which a reader would take for the next entry's refID
+                carried = isinstance(node, UnknownNode) and node.raw is not None
+                lines.append(f"\t{'UnknownBinary' if carried else node.type_name}\n")
         lines.append(")\n")
         self.out.extend(lines)
 

@@ -131,9 +131,9 @@ class Layout:
         return tuple(f.name for f in self.fields)
 
 
-@dataclass
+@dataclass(eq=False)
 class ObjectType:
-    """A catalogue entry."""
+    """A catalogue entry (compared and hashed by identity: there is one of each)."""
 
     name: str
     code: int | None

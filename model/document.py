@@ -59,8 +59,16 @@ class Document:
             stack.extend(reversed(pushed))
 
     def nodes(self) -> Iterator[Node]:
-        for root in self.roots:
-            yield from root.iter_tree()
+        """Every node (references not followed), depth first in file order."""
+        stack = list(reversed(self.roots))
+        pop, extend = stack.pop, stack.extend
+        while stack:
+            node = pop()
+            yield node
+            if node.members:
+                extend(reversed(node.members))
+            if node.children:
+                extend(reversed(node.children))
 
     def node_at(self, path: Path | str) -> Node:
         if isinstance(path, str):

@@ -21,6 +21,9 @@ def choose_layout(t: ObjectType, fields: dict, previous: str | None) -> Layout |
     prev = t.layout(previous)
     if prev is not None and layout_fits(t, prev, fields):
         return prev
+    for layout in t.layouts:  # a form that holds exactly the node's fields drops none of them
+        if layout.fields and set(layout.field_names) == fields.keys() and layout_fits(t, layout, fields):
+            return layout
     for layout in t.layouts:
         if layout.fields and layout_fits(t, layout, fields):
             return layout
@@ -42,6 +45,8 @@ def layout_fits(t: ObjectType, layout: Layout, fields: dict) -> bool:
     for f in layout.fields:
         if f.is_array and not _array_fits(f, fields[f.name]):
             return False
+        if not f.is_array and f.primitive.components > 1 and np.size(fields[f.name]) != f.primitive.components:
+            return False  # an RGB colour does not fit an ARGB layout
     try:
         return layout.accepts(fields)
     except Exception:  # a predicate over a missing or odd value: not this layout

@@ -18,10 +18,23 @@ from .catalogue_data import CATALOGUE
 
 
 class Node:
-    """One 3DMF object with its children (and members, for groups)."""
+    """One 3DMF object with its children (and members, for groups).
 
-    __slots__ = ("type", "fields", "children", "members", "label", "layout", "code", "boxed",
-                 "ref_id", "loc", "raw", "closed", "in_toc", "__weakref__")
+    Attributes that most objects leave at their default (label, layout, code,
+    ...) are class attributes until set, so a reader making 100k nodes stores
+    only four attributes per node.
+    """
+
+    members: list["Node"] | None = None  # a list for groups
+    label: str | None = None  # text label (``name:``) it had in the file
+    layout: str | None = None  # catalogue layout it was read in
+    code: int | None = None  # type code read (alternative 4cc or custom negative code)
+    boxed: bool = False  # written inside a Container even without children
+    ref_id: int | None = None  # reference ID it had in the file
+    loc: int | None = None  # byte offset (binary) or character offset (text) in the source
+    raw: bytes | None = None  # verbatim data when it is not decoded
+    closed: bool = True  # groups: an EndGroup was present
+    in_toc: bool = False  # listed in the file's TOC
 
     def __init__(self, type: ObjectType | str | None, fields: dict[str, Any] | None = None,
                  children: list["Node"] | None = None, members: list["Node"] | None = None, **extra: Any):
@@ -37,16 +50,12 @@ class Node:
         self.children = children if children is not None else []
         if members is None and type is not None and type.category == "group":
             members = []
-        self.members = members
-        self.label: str | None = extra.get("label")
-        self.layout: str | None = extra.get("layout")
-        self.code: int | None = extra.get("code")
-        self.boxed: bool = extra.get("boxed", False)
-        self.ref_id: int | None = extra.get("ref_id")
-        self.loc: int | None = extra.get("loc")
-        self.raw: bytes | None = extra.get("raw")
-        self.closed: bool = extra.get("closed", True)
-        self.in_toc: bool = extra.get("in_toc", False)
+        if members is not None:
+            self.members = members
+        for key, value in extra.items():
+            if key not in _EXTRA:
+                raise TypeError(f"unknown node attribute {key!r}")
+            setattr(self, key, value)
 
     # -- identity -------------------------------------------------------
     @property
@@ -94,10 +103,11 @@ class Node:
         return f"<{self.type_name}{extra} children={n}{m}>"
 
 
+_EXTRA = frozenset({"label", "layout", "code", "boxed", "ref_id", "loc", "raw", "closed", "in_toc"})
+
+
 class Ref(Node):
     """A ``Reference`` object: stands for the whole ``target`` (with its children)."""
-
-    __slots__ = ("target",)
 
     def __init__(self, target: Node | None, ref_id: int | None = None, **extra: Any):
         super().__init__(CATALOGUE["Reference"], {}, **extra)
@@ -120,8 +130,6 @@ class UnknownNode(Node):
     From text: its type ``name`` and the source ``text`` between its parentheses.
     A custom (negative) code declared by a ``Type`` object also carries ``name``.
     """
-
-    __slots__ = ("name", "byteorder", "text")
 
     def __init__(self, *, code: int | None = None, name: str | None = None, raw: bytes | None = None,
                  byteorder: str | None = None, text: str | None = None, **extra: Any):
@@ -162,3 +170,19 @@ def new(type_name: str, children: list[Node] | None = None, members: list[Node] 
     node = Node(t, {k: values[k] for k in (layout.field_names if layout else ())} | {k: v for k, v in fields.items()},
                 children, members, layout=layout.name if layout else None)
     return node
+
+
+def make_node(t: ObjectType, fields: dict[str, Any], layout: str | None = None, loc: int | None = None) -> Node:
+    """A node built without keyword parsing: the readers' hot path (100k objects per file happen)."""
+    node = _new(Node)
+    node.type = t
+    node.fields = fields
+    node.children = []
+    node.layout = layout
+    node.loc = loc
+    if t.category == "group":
+        node.members = []
+    return node
+
+
+_new = object.__new__

@@ -75,10 +75,26 @@ def _check_line(node: Node, deep: bool) -> Iterator[Issue]:
         yield "warning", "Line is degenerate: its two ends coincide"
 
 
+def _newell_small(points: list) -> float:
+    """|Newell normal| of a few points in plain Python (numpy costs more than the work here)."""
+    nx = ny = nz = 0.0
+    n = len(points)
+    for i in range(n):
+        x0, y0, z0 = points[i]
+        x1, y1, z1 = points[(i + 1) % n]
+        nx += (y0 - y1) * (z0 + z1)
+        ny += (z0 - z1) * (x0 + x1)
+        nz += (x0 - x1) * (y0 + y1)
+    return (nx * nx + ny * ny + nz * nz) ** 0.5
+
+
 def _check_flat_area(field: str) -> Check:
     def check(node: Node, deep: bool) -> Iterator[Issue]:
         v = node.fields.get(field)
-        if v is not None and len(v) >= 3 and np.linalg.norm(_newell(np.asarray(v))) <= EPS:
+        if v is None or len(v) < 3:
+            return
+        area = _newell_small(v.tolist()) if len(v) <= 64 else float(np.linalg.norm(_newell(np.asarray(v))))
+        if area <= EPS:
             yield "warning", f"{node.type_name} is degenerate: it has no area (its vertices are collinear or coincide)"
     return check
 
@@ -144,6 +160,10 @@ def _check_mesh(node: Node, deep: bool) -> Iterator[Issue]:
 
 def _degenerate_mesh_faces(verts: np.ndarray, counts: np.ndarray, idx: np.ndarray) -> int:
     """Faces (not holes) whose Newell normal vanishes, computed for all faces at once."""
+    if np.all(counts == 3):  # a triangle mesh: one cross product per face
+        tri = verts[idx.reshape(-1, 3).astype(np.intp)]
+        area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+        return int(np.count_nonzero(~(area > EPS)))
     lengths = np.abs(counts)
     starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))
     record = np.repeat(np.arange(len(counts)), lengths)
@@ -269,10 +289,11 @@ CHECKS: dict[str, list[Check]] = {
 
 
 def check_node(node: Node, deep: bool = False) -> list[Issue]:
-    if isinstance(node, (Ref, UnknownNode)) or node.type is None or node.raw is not None:
+    checks = CHECKS.get(node.type.name) if node.type is not None else None
+    if not checks or isinstance(node, (Ref, UnknownNode)) or node.raw is not None:
         return []
     out: list[Issue] = []
-    for check in CHECKS.get(node.type.name, ()):
+    for check in checks:
         try:
             out.extend(check(node, deep))
         except (TypeError, ValueError, IndexError, KeyError) as exc:  # odd values: report, never crash
@@ -280,8 +301,65 @@ def check_node(node: Node, deep: bool = False) -> list[Issue]:
     return out
 
 
-def validate(doc, deep: bool = False) -> Iterator[tuple[tuple[str, ...], Node, str, str]]:
-    """(path, node, severity, message) for every problem found in the tree."""
+def _batch_triangles(nodes: list[Node], deep: bool, stacked: list) -> Iterator[tuple[Node, str, str]]:
+    """All Triangles at once: 100k of them cost one numpy pass, not 100k small ones."""
+    groups: list[tuple[list[Node], np.ndarray]] = []
+    covered: set[int] = set()
+    for run_nodes, columns in stacked:
+        groups.append((run_nodes, np.asarray(columns["vertices"], np.float64)))
+        covered.update(map(id, run_nodes))
+    rest = [] if len(covered) == len(nodes) else \
+        [n for n in nodes if id(n) not in covered and np.shape(n.fields.get("vertices")) == (3, 3)]
+    if rest:
+        flat = b"".join(np.asarray(n.fields["vertices"], np.float32).tobytes() for n in rest)
+        groups.append((rest, np.frombuffer(flat, np.float32).reshape(-1, 3, 3).astype(np.float64)))
+    for group, v in groups:
+        area = np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+        for k in np.flatnonzero(~(area > EPS)):
+            yield group[k], "warning", "Triangle is degenerate: it has no area (its vertices are collinear or coincide)"
+
+
+BATCH_CHECKS = {"Triangle": _batch_triangles}
+
+
+def validate(doc, deep: bool = False, stacked: dict | None = None,
+             by_type: dict[str, list[Node]] | None = None) -> Iterator[tuple[tuple[str, ...], Node, str, str]]:
+    """(path, node, severity, message) for every problem found in the tree.
+
+    Nodes are grouped by type first so that types with many instances are
+    checked in one vectorised pass; a reader that decoded runs of objects into
+    arrays passes them as ``stacked`` ({type name: [(nodes, {field: array})]})
+    so they are not gathered again, and may pass the nodes it made by type
+    (``by_type``) to spare a walk of the tree.  Paths are worked out only for
+    nodes that have a problem.
+    """
+    if by_type is None:
+        from .catalogue_data import CATALOGUE
+
+        checked = {CATALOGUE[name]: name for name in CHECKS}
+        by_type = {}
+        for node in doc.nodes():
+            name = checked.get(node.type)
+            if name is not None and node.raw is None:
+                by_type.setdefault(name, []).append(node)
+    else:
+        by_type = {name: nodes for name, nodes in by_type.items() if name in CHECKS}
+    problems: list[tuple[Node, str, str]] = []
+    for name, nodes in by_type.items():
+        batch = BATCH_CHECKS.get(name)
+        if batch is not None and len(nodes) > 1:
+            problems.extend(batch(nodes, deep, (stacked or {}).get(name, [])))
+            continue
+        for node in nodes:
+            problems.extend((node, severity, message) for severity, message in check_node(node, deep))
+    if not problems:
+        return
+    paths: dict[int, tuple[str, ...]] = {}
+    wanted = {id(n) for n, _, _ in problems}
     for path, node in doc.walk():
-        for severity, message in check_node(node, deep):
-            yield path, node, severity, message
+        if id(node) in wanted and id(node) not in paths:
+            paths[id(node)] = path
+    order = {key: i for i, key in enumerate(paths)}
+    problems.sort(key=lambda p: order.get(id(p[0]), len(order)))
+    for node, severity, message in problems:
+        yield paths.get(id(node), ()), node, severity, message
