@@ -1,4 +1,4 @@
-"""The ``3dmf`` command line: info, tree, validate, convert (and the editor, when installed).
+"""The ``3dmf`` command line: info, tree, validate, convert.
 
 Non-GUI commands import only the model and io layers (no Qt, no VTK), so they
 start fast and run on machines without a display.  Every failure is one line
@@ -44,9 +44,6 @@ def build_parser() -> argparse.ArgumentParser:
     enc.add_argument("--text", dest="encoding", action="store_const", const="text")
     enc.add_argument("--binary", dest="encoding", action="store_const", const="binary")
     s.add_argument("--little-endian", action="store_true", help="binary only: write byte-swapped (FMD3) little-endian")
-
-    s = sub.add_parser("edit", help="open the desktop editor (optionally on FILE)")
-    s.add_argument("file", nargs="?")
     return p
 
 
@@ -71,7 +68,7 @@ def _version() -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    handler = {"info": cmd_info, "tree": cmd_tree, "validate": cmd_validate, "convert": cmd_convert, "edit": cmd_edit}[args.command]
+    handler = {"info": cmd_info, "tree": cmd_tree, "validate": cmd_validate, "convert": cmd_convert}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:
@@ -237,15 +234,6 @@ def cmd_convert(args) -> int:
     for f in notes:
         print(f"3dmf: {dst}: {f.severity}: {f.message}", file=sys.stderr)
     return EXIT_OK
-
-
-def cmd_edit(args) -> int:
-    try:
-        from threedmf.editor.app import run
-    except ImportError as exc:
-        print(f"3dmf: error: the editor is not available ({exc})", file=sys.stderr)
-        return EXIT_ERRORS
-    return run(args.file)
 
 
 if __name__ == "__main__":  # pragma: no cover
