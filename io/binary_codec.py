@@ -328,12 +328,12 @@ def split_records(words: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, in
         rows = words[i:i + k * length].reshape(k, length)
         bad = np.flatnonzero(rows[:, 0] != c)
         run = int(bad[0]) if bad.size else k
-        counts_out.append(np.full(run, c, np.int64))
+        counts_out.append(np.full(run, c, np.int32))
         flat_out.append(rows[:run, 1:].reshape(-1))
         i += run * length
         remaining -= run
         block = block * 4 if run == k else 64
-    counts = np.concatenate(counts_out) if counts_out else np.zeros(0, np.int64)
+    counts = np.concatenate(counts_out) if counts_out else np.zeros(0, np.int32)
     if len(flat_out) == 1:
         flat = flat_out[0]
     else:
@@ -401,16 +401,18 @@ def encode_layout(layout: Layout, fields: dict[str, Any], bo: str, parent=None) 
             data = bytes(value) + b"\0"
             out.append(data + b"\0" * (pad4(len(data)) - len(data)))
         elif kind == "raw":
-            data = np.asarray(value, np.uint8).tobytes()
+            data = as_bytes(value, np.uint8)
             n = f.count_of(values)
             if len(data) != n:
                 raise EncodeError(f"{f.name} holds {len(data)} bytes, its count says {n}")
-            out.append(data + b"\0" * (pad4(n) - n))
+            out.append(data)
+            if pad4(n) != n:
+                out.append(b"\0" * (pad4(n) - n))
         elif kind == "index":
             w = index_width(int(values[f.width_from[0]]))
             arr = np.asarray(value).reshape(-1, 3)
             _check_count(f, values, len(arr))
-            out.append(arr.astype(f"{bo}u{w}").tobytes())
+            out.append(as_bytes(arr, f"{bo}u{w}"))
         elif kind == "tmedges":
             pw = index_width(int(values[f.width_from[0]]))
             tw = index_width(int(values[f.width_from[1]]))
@@ -431,7 +433,7 @@ def encode_layout(layout: Layout, fields: dict[str, Any], bo: str, parent=None) 
             arr = np.asarray(value)
             if arr.size != n * comps:
                 raise EncodeError(f"AttributeArray holds {arr.size} values, its TriMesh needs {n * comps}")
-            out.append(arr.astype(bo + vkind).tobytes())
+            out.append(as_bytes(arr, bo + vkind))
             if values.get("useArrayFlag"):
                 use = np.asarray(values.get("useArray", np.ones(n, np.uint8)), np.uint8)
                 if len(use) != n:
@@ -444,7 +446,7 @@ def encode_layout(layout: Layout, fields: dict[str, Any], bo: str, parent=None) 
                 n = f.count_of(values)
                 if arr.size != n * prim.components:
                     raise EncodeError(f"{f.name} holds {arr.size // max(prim.components, 1)} elements, its count says {n}")
-                out.append(arr.astype(dtype, copy=False).tobytes())
+                out.append(as_bytes(arr, dtype))
             else:
                 flat = value if isinstance(value, (tuple, list)) else (value,)
                 if len(flat) != prim.components:
@@ -456,13 +458,23 @@ def encode_layout(layout: Layout, fields: dict[str, Any], bo: str, parent=None) 
     return out
 
 
+def as_bytes(arr: np.ndarray, dtype) -> np.ndarray:
+    """The array's bytes in ``dtype`` as a flat uint8 array: no copy when it already is that type.
+
+    Writers hand these straight to ``writelines``, so a 44 MB mesh is not copied
+    into a bytes object on its way to the file.
+    """
+    converted = np.ascontiguousarray(np.asarray(arr).astype(dtype, copy=False))
+    return converted.reshape(-1).view(np.uint8)
+
+
 def _check_count(f: Field, values: dict, actual: int) -> None:
     expected = f.count_of(values)
     if expected != actual:
         raise EncodeError(f"{f.name} holds {actual} elements, its count says {expected}")
 
 
-def _encode_ragged(spec, value: Ragged, bo: str) -> bytes:
+def _encode_ragged(spec, value: Ragged, bo: str):
     elem = PRIMITIVES[spec.element]
     counts = np.asarray(value.counts, np.int64)
     lengths = np.abs(counts)
@@ -472,6 +484,13 @@ def _encode_ragged(spec, value: Ragged, bo: str) -> bytes:
     if len(flat) != int(lengths.sum()):
         raise EncodeError("ragged values do not match their counts")
     nheads = len(spec.heads)
+    if not nheads and elem.components == 1 and len(counts) and np.all(counts == counts[0]):
+        # every record has the same count (all triangles): one 2-D array, no masks
+        c = int(counts[0])
+        words = np.empty((len(counts), 1 + abs(c)), bo + ("i4" if spec.count_signed else "u4"))
+        words[:, 0] = c
+        words[:, 1:] = flat.reshape(len(counts), abs(c)) if c else flat.reshape(len(counts), 0)
+        return words.reshape(-1).view(np.uint8)
     if elem.components == 1 and np.dtype(elem.scalar).itemsize == 4:
         # One word array: [heads..., count, elements...] per record.
         n = len(counts)
@@ -491,7 +510,7 @@ def _encode_ragged(spec, value: Ragged, bo: str) -> bytes:
             words[is_elem] = flat.astype(np.int64).astype(np.uint32).view(np.int32)
         else:
             words[is_elem] = flat
-        return words.tobytes()
+        return words.view(np.uint8)
     parts = []
     head_st = _struct(bo + "I" * nheads + ("i" if spec.count_signed else "I"))
     edtype = np.dtype(bo + elem.scalar)

@@ -112,6 +112,9 @@ def _compiled_count(expr: str) -> Callable[[dict], int]:
     return fn
 
 
+_WHEN_CACHE: dict[str, Any] = {}
+
+
 @dataclass(frozen=True)
 class Layout:
     """One binary/text arrangement of a type's fields."""
@@ -124,7 +127,10 @@ class Layout:
     def accepts(self, values: dict[str, Any]) -> bool:
         if self.when is None:
             return True
-        return bool(eval(self.when, {"__builtins__": {}}, dict(values)))  # noqa: S307
+        code = _WHEN_CACHE.get(self.when)
+        if code is None:
+            code = _WHEN_CACHE[self.when] = compile(self.when, "<when>", "eval")
+        return bool(eval(code, {"__builtins__": {}}, values))  # noqa: S307 - catalogue text, not file data
 
     @property
     def field_names(self) -> tuple[str, ...]:
