@@ -158,11 +158,17 @@ def _decode_hex(values: Values, n: int) -> np.ndarray:
     return np.frombuffer(data[:n], np.uint8)
 
 
+def _values_left(values: Values) -> int:
+    """How many values remain after the cursor (each record of a ragged field takes at least one)."""
+    items = values.items[values.i:]
+    return sum(1 if isinstance(it, Tok) else len(it) for it in items) - (values.j if items else 0)
+
+
 def _decode_ragged(f: Field, values: Values, out: dict) -> Ragged:
     spec = RAGGED[f.ragged]
     elem = PRIMITIVES[spec.element]
     n = f.count_of(out)
-    if n < 0:
+    if n < 0 or n * (len(spec.heads) + 1) > _values_left(values):  # a lying count: reject before allocating
         raise Mismatch
     count_kind = "i4" if spec.count_signed else "u4"
     if not spec.heads and elem.components == 1:

@@ -121,9 +121,9 @@ class TextReader:
         if head is None or head[1].lower() != "3dmetafile":
             raise self.fail("not a text 3DMF file (expected '3DMetafile ( major minor flags tocLabel> )')", head_pos)
         end = self.leaf_end(self.pos)
-        values = Values.from_span(self.data, self.text, self.pos, end)
         doc = Document(encoding="text", byteorder="big")
         try:
+            values = Values.from_span(self.data, self.text, self.pos, end)
             major = int(values.next_number())
             minor = int(values.next_number())
             flags = 0
@@ -141,7 +141,7 @@ class TextReader:
                     continue
                 break
             toc = values.next() if not values.at_end() else None
-        except Mismatch:
+        except (Mismatch, BadNumber, ValueError, OverflowError):  # junk, nan or inf where a number belongs
             raise self.fail("malformed 3DMetafile header", head_pos) from None
         doc.version = (major, minor)
         doc.flags = flags
@@ -254,13 +254,14 @@ class TextReader:
             return self.read_container(start, path, open_groups)
         if key == "reference":
             end = self.leaf_end(self.pos)
-            values = Values.from_span(self.data, self.text, self.pos, end)
+            body = self.pos
             self.pos = end + 1
             try:
+                values = Values.from_span(self.data, self.text, body, end)
                 ref_id = int(values.next_number())
                 if not values.at_end():
                     raise Mismatch
-            except Mismatch:
+            except (Mismatch, BadNumber, ValueError, OverflowError):
                 self.note(WARNING, "malformed Reference (kept verbatim)", start, path)
                 return UnknownNode(name=name, text=self.text[start:end], loc=start)
             ref = Ref(None, ref_id, loc=start)
@@ -348,7 +349,7 @@ class TextReader:
 
     def read_begin_group(self, start: int, path: tuple, open_groups: int = 0) -> Node:
         self.depth += 1
-        if self.depth > MAX_DEPTH:
+        if self.depth > MAX_DEPTH or len(path) > MAX_DEPTH:  # path: also counts groups left open (no EndGroup)
             raise self.fail("groups nested too deeply", start)
         inner = self.read_sequence(top=False, path=path, opened_at=start, outer_open=open_groups)
         self.depth -= 1
@@ -363,10 +364,18 @@ class TextReader:
     # -- table of contents -----------------------------------------------------------------
     def read_toc(self, label: str | None, start: int, path: tuple, top: bool, index: int) -> None:
         end = self.leaf_end(self.pos)
-        values = Values.from_span(self.data, self.text, self.pos, end)
+        body = self.pos
         self.pos = end + 1
         info = TocInfo(position=index if top else None)
         try:
+            try:
+                values = Values.from_span(self.data, self.text, body, end)
+            except BadNumber:  # an entry's custom type name may hold number-like words ("Zz0 E"): plain tokens then
+                from .text_lex import _tokens_slow
+
+                items: list = []
+                _tokens_slow(self.data, self.text, body, end, items)
+                values = Values(items)
             nxt = values.next()
             info.ref_seed = int(values.next_number())
             info.type_seed = int(values.next_number())
@@ -380,13 +389,19 @@ class TextReader:
                 if not isinstance(target, Tok) or not target.endswith(">"):
                     raise Mismatch
                 if info.entry_type == 1:
-                    # the type name may have spaces (custom types): take tokens up to the next number
-                    while isinstance(values.peek(), Tok):
-                        values.next()
+                    # the type name may have spaces (custom types), even all-digit words ("Acme 3"):
+                    # take tokens up to the next entry, a number followed by a label reference
+                    while not values.at_end():
+                        mark = values.mark()
+                        if not isinstance(values.next(), Tok):
+                            after = values.peek()
+                            if isinstance(after, Tok) and after.endswith(">"):
+                                values.reset(mark)
+                                break
                 entries[ref_id] = target[:-1]
             if not values.at_end():
                 raise Mismatch
-        except (Mismatch, ValueError):
+        except (Mismatch, BadNumber, ValueError, OverflowError):
             self.note(WARNING, "malformed TableOfContents ignored; references through it stay unresolved", start, path)
             return
         self.toc_seen.append((label, info))

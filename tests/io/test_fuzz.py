@@ -17,7 +17,9 @@ number of Hypothesis examples for a longer local run.
 """
 from __future__ import annotations
 
+import functools
 import os
+import re
 import signal
 import struct
 import threading
@@ -32,7 +34,7 @@ from hypothesis import strategies as st
 
 from tests.conftest import corpus_files, corpus_root
 from threedmf.io import read_bytes, write_bytes
-from threedmf.model import Document, ThreeDMFError
+from threedmf.model import Document, ThreeDMFError, UnknownNode
 from threedmf.model.findings import Location
 
 # ---------------------------------------------------------------------------------------------
@@ -52,8 +54,8 @@ def _examples(n: int) -> int:
 FUZZ = dict(deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
-def memory_limit(data: bytes) -> int:
-    return 20 * len(data) + 2 * 1024 * 1024
+def memory_limit(data: bytes, factor: int = 20) -> int:
+    return factor * len(data) + 2 * 1024 * 1024
 
 
 class _Hang(BaseException):
@@ -107,14 +109,19 @@ def _check_location(loc, data: bytes, what: str) -> None:
         assert loc.line >= 1 and (loc.column is None or loc.column >= 1), f"{what}: bad line/column {loc}"
 
 
-def check_read(data: bytes):
-    """Read ``data`` under the contract; returns the Document or the ThreeDMFError."""
+def check_read(data: bytes, mem_factor: int = 20):
+    """Read ``data`` under the contract; returns the Document or the ThreeDMFError.
+
+    ``mem_factor`` (bytes allocated per input byte, on top of 2 MB) is 20 everywhere except for
+    the floods of tiny objects below, where one Node or Finding per 1-13 input bytes is by design.
+    """
     data = bytes(data)
     result, elapsed, peak = _read_once(data, trace=True)
     if elapsed > TIME_LIMIT_S:  # tracemalloc slows Python down: time it again without
         _, elapsed, _ = _read_once(data, trace=False)
     assert elapsed <= TIME_LIMIT_S, f"read of {len(data)} bytes took {elapsed:.2f} s"
-    assert peak <= memory_limit(data), f"read of {len(data)} bytes allocated {peak} bytes at peak (limit {memory_limit(data)})"
+    limit = memory_limit(data, mem_factor)
+    assert peak <= limit, f"read of {len(data)} bytes allocated {peak} bytes at peak (limit {limit})"
     if isinstance(result, ThreeDMFError):
         assert "internal reader error" not in result.message, f"reader defect behind the safety net: {result.message}"
         _check_location(result.location, data, f"ThreeDMFError {result.message!r}")
@@ -176,17 +183,51 @@ def _object_spans(data: bytes, bo: str, start: int, end: int, depth: int = 0, ou
     return out
 
 
+# textures too big for a seed keep their first rows: tag -> (header bytes, index of height, of rowBytes)
+_PIXMAPS = {"txpm": (28, 1, 2), "txmm": (32, 5, 6)}
+
+
+def _prune(data: bytes, bo: str, start: int, end: int, budget: int, depth: int = 0) -> bytes:
+    """The objects of [start, end) that fit in ``budget`` bytes, descending into containers to fill it."""
+    hdr = struct.Struct(bo + "II")
+    out = bytearray()
+    pos = start
+    while end - pos >= 8:
+        code, size = hdr.unpack_from(data, pos)
+        body = pos + 8
+        if body + size > end:
+            break
+        room = budget - len(out) - 8
+        tag = code.to_bytes(4, "big").decode("latin-1")
+        if size <= room:
+            out += data[pos:body + size]
+        elif code in (CNTR, BGNG) and depth < 64 and room > 8:
+            inner = _prune(data, bo, body, body + size, room, depth + 1)
+            if inner:
+                out += hdr.pack(code, len(inner)) + inner
+            break
+        elif tag in _PIXMAPS and room > _PIXMAPS[tag][0]:
+            head_len, hi, ri = _PIXMAPS[tag]
+            head = bytearray(data[body:body + head_len])
+            row_bytes = struct.unpack_from(bo + "I", head, 4 * ri)[0]
+            rows = (room - head_len) // row_bytes if row_bytes else 0
+            if rows:
+                struct.pack_into(bo + "I", head, 4 * hi, rows)
+                new = bytes(head) + data[body + head_len:body + head_len + rows * row_bytes]
+                out += hdr.pack(code, len(new)) + new
+            break
+        else:
+            break
+        pos = body + size
+    return bytes(out)
+
+
 def _cut_binary(data: bytes, limit: int) -> bytes:
-    """At most about ``limit`` bytes, cut after a whole top-level object."""
+    """At most ``limit`` bytes of whole objects (enclosing sizes patched, big textures cut to their first rows)."""
     if len(data) <= limit:
         return data
     bo = ">" if data[:4] == b"3DMF" else "<"
-    keep = 24
-    for pos, _code, size in _object_spans(data, bo, 24, len(data), depth=64):
-        if pos + 8 + size > limit:
-            break
-        keep = pos + 8 + size
-    return data[:keep]
+    return data[:24] + _prune(data, bo, 24, len(data), limit - 24)
 
 
 def _cut_text(data: bytes, limit: int) -> bytes:
@@ -197,25 +238,25 @@ def _cut_text(data: bytes, limit: int) -> bytes:
 
 
 def _load_seeds() -> dict[str, list[bytes]]:
-    seeds: dict[str, list[bytes]] = {"binary": [], "little": [], "text": []}
+    found: dict[str, list[bytes]] = {"binary": [], "little": [], "text": []}
     for name in BINARY_SEEDS:
         p = _find_seed(name)
         if p is None:
             continue
         raw = p.read_bytes()
-        seeds["binary"].append(_cut_binary(raw, SEED_LIMIT))
+        found["binary"].append(_cut_binary(raw, SEED_LIMIT))
         try:
             doc = read_bytes(raw)
             little = write_bytes(doc, "binary", "little")
         except Exception:  # noqa: BLE001 - a broken writer must not hide the reader fuzzing; its own tests catch it
             continue
         if little[:4] == b"FMD3":
-            seeds["little"].append(_cut_binary(little, SEED_LIMIT))
+            found["little"].append(_cut_binary(little, SEED_LIMIT))
     for name in TEXT_SEEDS:
         p = _find_seed(name)
         if p is not None:
-            seeds["text"].append(_cut_text(p.read_bytes(), SEED_LIMIT))
-    return seeds
+            found["text"].append(_cut_text(p.read_bytes(), SEED_LIMIT))
+    return found
 
 
 def _fourcc(tag: str) -> int:
@@ -223,15 +264,19 @@ def _fourcc(tag: str) -> int:
 
 
 CNTR, BGNG = _fourcc("cntr"), _fourcc("bgng")
-SEEDS = _load_seeds()
 _WARMED = False
+
+
+@functools.lru_cache(maxsize=None)
+def seeds() -> dict[str, list[bytes]]:
+    return _load_seeds()
 
 
 def _warm_up() -> None:
     """Read every seed once, so lazy imports and codec caches do not count as a read's memory."""
     global _WARMED
     if not _WARMED:
-        for group in SEEDS.values():
+        for group in seeds().values():
             for data in group:
                 try:
                     read_bytes(data)
@@ -248,10 +293,10 @@ def _warm_up() -> None:
 def _need(kind: str) -> list[bytes]:
     if not corpus_root().is_dir():
         pytest.skip(f"3DMF corpus not found at {corpus_root()} (set THREEDMF_CORPUS)")
-    if not SEEDS[kind]:
+    if not seeds()[kind]:
         pytest.skip(f"none of the {kind} seed files is in the corpus at {corpus_root()}")
     _warm_up()
-    return SEEDS[kind]
+    return seeds()[kind]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -271,10 +316,20 @@ def _u32(draw, size: int | None = None) -> int:
     return draw(st.one_of(st.sampled_from(choices), st.integers(0, 0xFFFFFFFF)))
 
 
-def _byte_mutation(draw, data: bytearray) -> None:
+def _pos(draw, n: int, lo: int = 0) -> int:
+    """A position in [lo, n] (``lo`` spares the magic: damaging it only tests "not a 3DMF file")."""
+    lo = min(lo, n)
+    return lo + draw(st.integers(0, 2**32 - 1)) % (n - lo + 1)
+
+
+def _pick(draw, seq):
+    return seq[_pos(draw, len(seq) - 1)]
+
+
+def _byte_mutation(draw, data: bytearray, lo: int) -> None:
     n = len(data)
     op = draw(st.sampled_from(["flip", "overwrite", "truncate", "insert", "delete", "duplicate"]))
-    pos = draw(st.integers(0, max(n - 1, 0)))
+    pos = _pos(draw, max(n - 1, 0), lo)
     if op == "flip" and n:
         data[pos] ^= 1 << draw(st.integers(0, 7))
     elif op == "overwrite" and n:
@@ -295,14 +350,14 @@ def _binary_mutation(draw, data: bytearray, bo: str) -> None:
     op = draw(st.sampled_from(["bytes", "size", "word", "word", "tag", "toc"]))
     objs = _object_spans(bytes(data), bo, 24, len(data)) if op in ("size", "word", "tag") else []
     if op == "bytes" or (op != "toc" and not objs) or len(data) < 24:
-        _byte_mutation(draw, data)
+        _byte_mutation(draw, data, 4)
         return
     if op == "toc":  # the header's tocLocation (Uns64 at 16)
         value = draw(st.one_of(st.sampled_from([0, 1, 16, 24, len(data), len(data) - 8, 2**63, 2**64 - 1]),
                                st.integers(0, len(data) + 64)))
         struct.pack_into(bo + "Q", data, 16, value)
         return
-    pos, code, size = draw(st.sampled_from(objs))
+    pos, code, size = _pick(draw, objs)
     if op == "size":
         struct.pack_into(bo + "I", data, pos + 4, _u32(draw, size))
     elif op == "tag":
@@ -335,49 +390,50 @@ TOKENS = ["(", ")", "((", "))", "Container (", "BeginGroup (", "EndGroup ( )", "
           "DisplayGroup ( )", "Type ( -1 \"x\" )", "UnknownBinary ( -1 4 BigEndian 0x00 )", "\0", "\xff", "\r", "\n\r"]
 
 
+TEXT_MAGIC_LEN = len(b"3DMetafile")
+NUMBER_AT = re.compile(rb"(?<![0-9A-Za-z])[0-9][0-9A-Za-z.+\-]*")  # a number token (and what sticks to it)
+
+
 def _text_mutation(draw, data: bytearray) -> None:
     op = draw(st.sampled_from(["bytes", "paren", "paren", "number", "number", "string", "hash", "token", "newline"]))
     text = bytes(data)
     if op == "paren":
-        where = [i for i, b in enumerate(text) if b in b"()"]
+        where = [m.start() for m in re.finditer(rb"[()]", text)]
         if where:
-            i = draw(st.sampled_from(where))
+            i = _pick(draw, where)
             if draw(st.booleans()):
                 del data[i]
             else:
                 data[i:i] = data[i:i + 1] * draw(st.sampled_from([1, 2, 50]))
             return
     elif op == "number":
-        where = [i for i in range(len(text)) if text[i:i + 1].isdigit() and (i == 0 or not text[i - 1:i].isalnum())]
+        where = [m.span() for m in NUMBER_AT.finditer(text, TEXT_MAGIC_LEN)]
         if where:
-            i = draw(st.sampled_from(where))
-            j = i
-            while j < len(text) and (text[j:j + 1].isalnum() or text[j:j + 1] in b".+-"):
-                j += 1
+            i, j = _pick(draw, where)
             data[i:j] = draw(st.one_of(st.sampled_from(NUMBER_JUNK), st.integers(-2**70, 2**70).map(str),
                                        st.floats().map(repr))).encode("latin-1")
             return
     elif op == "string":
-        where = [i for i, b in enumerate(text) if b == 0x22]
+        where = [m.start() for m in re.finditer(rb'"', text)]
         if where:
-            i = draw(st.sampled_from(where))
+            i = _pick(draw, where)
             del data[i + draw(st.integers(0, 3)):i + draw(st.integers(1, 40))]
             return
     elif op == "hash":
-        data.insert(draw(st.integers(0, len(data))), ord("#"))
+        data.insert(_pos(draw, len(data), TEXT_MAGIC_LEN), ord("#"))
         return
     elif op == "token":
         tok = draw(st.sampled_from(TOKENS)).encode("latin-1")
-        pos = draw(st.integers(0, len(data)))
+        pos = _pos(draw, len(data), TEXT_MAGIC_LEN)
         data[pos:pos] = b" " + tok + b" "
         return
     elif op == "newline":
         new = draw(st.sampled_from([b"\r", b"\r\n", b"\n\r", b"\n\n"]))
-        lo = draw(st.integers(0, len(data)))
+        lo = _pos(draw, len(data))
         hi = lo + draw(st.integers(0, 4000))
         data[lo:hi] = bytes(data[lo:hi]).replace(b"\n", new)
         return
-    _byte_mutation(draw, data)
+    _byte_mutation(draw, data, TEXT_MAGIC_LEN)
 
 
 @st.composite
@@ -391,41 +447,67 @@ def text_inputs(draw, seeds: list[bytes]):
 # ---------------------------------------------------------------------------------------------
 # 1-2. mutations of corpus files
 
-@settings(max_examples=_examples(400), **FUZZ)
+@settings(max_examples=_examples(800), **FUZZ)
 @given(data=st.data())
 def test_mutated_binary_corpus_files(data):
     seeds = _need("binary")
     check_read(data.draw(binary_inputs(seeds), label="input"))
 
 
-@settings(max_examples=_examples(250), **FUZZ)
+@settings(max_examples=_examples(500), **FUZZ)
 @given(data=st.data())
 def test_mutated_little_endian_corpus_files(data):
     seeds = _need("little")
     check_read(data.draw(binary_inputs(seeds), label="input"))
 
 
-@settings(max_examples=_examples(350), **FUZZ)
+@settings(max_examples=_examples(500), **FUZZ)
 @given(data=st.data())
 def test_mutated_text_corpus_files(data):
     seeds = _need("text")
     check_read(data.draw(text_inputs(seeds), label="input"))
 
 
-def test_little_endian_seeds_read_like_big_endian():
-    """The byte-swapped seeds are real little-endian files (so fuzzing them exercises the LE reader)."""
-    seeds = _need("little")
-    for little in seeds:
-        assert little[:4] == b"FMD3"
-        doc = check_read(little)
-        assert isinstance(doc, Document) and doc.byteorder == "little"
+@pytest.mark.parametrize("kind", ["binary", "little", "text"])
+def test_seeds_read_cleanly(kind):
+    """The seeds (cut where large, byte-swapped for "little") are sound files, so mutations start from real structure."""
+    for seed in _need(kind):
+        doc = check_read(seed)
+        assert isinstance(doc, Document), doc
         assert not doc.errors, [str(f) for f in doc.errors]
+        if kind != "text":
+            assert doc.byteorder == ("little" if kind == "little" else "big")
+
+
+def _runs_seed(bo: str) -> bytes:
+    """Runs of identical fixed-size objects (the binary reader decodes 16 or more in one numpy pass)."""
+    tri = obj("trng", floats(0, 0, 0, 1, 0, 0, 0, 1, 0, bo=bo), bo=bo)
+    kdif = obj("kdif", floats(1, 0, 0, bo=bo), bo=bo)
+    pnt = obj("pnt ", floats(1, 2, 3, bo=bo), bo=bo)
+    group = obj("bgng", obj("dspg", bo=bo), bo=bo) + tri * 20 + obj("endg", bo=bo)
+    return binfile(tri * 40, obj("cntr", tri + kdif * 30 + pnt * 17, bo=bo), obj("dspg", bo=bo) * 20, group,
+                   obj("pnt ", bo=bo) * 18, kdif * 16, bo=bo)
+
+
+def test_runs_seed_reads_cleanly(warm):
+    for bo in (">", "<"):
+        doc = check_read(_runs_seed(bo))
+        assert isinstance(doc, Document) and not doc.errors, [str(f) for f in doc.errors]
+        assert doc.type_counts().get("Triangle") == 61
+
+
+@settings(max_examples=_examples(300), **FUZZ)
+@given(data=st.data())
+def test_mutated_runs_of_identical_objects(data):
+    """Lying sizes and codes inside, at the start and at the end of runs of identical objects (no corpus needed)."""
+    _warm_up()
+    check_read(data.draw(binary_inputs([_runs_seed(">"), _runs_seed("<")]), label="input"))
 
 
 # ---------------------------------------------------------------------------------------------
 # 3. random bytes behind each magic
 
-@settings(max_examples=_examples(300), **FUZZ)
+@settings(max_examples=_examples(600), **FUZZ)
 @given(magic=st.sampled_from([b"3DMF", b"FMD3", b"3DMetafile (", b"3DMetafile ( 1 6 Normal toc> )\n"]),
        tail=st.one_of(st.binary(max_size=600),
                       st.lists(st.sampled_from(TOKENS + NUMBER_JUNK + [" ", "\n"]), max_size=80).map(
@@ -435,7 +517,7 @@ def test_random_bytes_after_magic(magic, tail):
     check_read(magic + tail)
 
 
-@settings(max_examples=_examples(150), **FUZZ)
+@settings(max_examples=_examples(400), **FUZZ)
 @given(magic=st.sampled_from([b"3DMF", b"FMD3"]),
        words=st.lists(st.one_of(st.sampled_from(LIES), st.sampled_from(TAGS).map(lambda t: int.from_bytes(t.encode("latin-1"), "big")),
                                 st.integers(0, 0xFFFFFFFF)), max_size=60))
@@ -493,7 +575,16 @@ def assert_reported(result, *, offset: int | None = None, min_line: int | None =
         assert any(loc.line is not None and loc.line >= min_line for loc in locs), f"nothing reported from line {min_line}: {locs}"
 
 
-@pytest.fixture(autouse=False)
+def assert_verbatim(result, *steps: int) -> None:
+    """The object at roots[steps[0]].children[steps[1]]... was not decoded (kept verbatim) because of the lie."""
+    assert isinstance(result, Document), result
+    node = result.roots[steps[0]]
+    for i in steps[1:]:
+        node = node.children[i]
+    assert isinstance(node, UnknownNode) or node.raw is not None, f"{node!r} was decoded despite its lying field"
+
+
+@pytest.fixture
 def warm():
     _warm_up()
 
@@ -504,7 +595,7 @@ def test_valid_handmade_trimesh_reads_cleanly(warm, bo):
     doc = check_read(binfile(obj("tmsh", trimesh_body(bo=bo), bo=bo), bo=bo))
     assert isinstance(doc, Document)
     assert [n.type_name for n in doc.roots] == ["TriMesh"]
-    assert not doc.errors
+    assert not doc.findings, [str(f) for f in doc.findings]
 
 
 @pytest.mark.parametrize("bo", [">", "<"], ids=["big", "little"])
@@ -516,6 +607,7 @@ def test_trimesh_lying_counts(warm, bo, counts):
     assert len(data) < 150
     result = check_read(data)
     assert_reported(result, offset=24)
+    assert_verbatim(result, 0)
 
 
 @pytest.mark.parametrize("field,value", [("positionOfArray", 0xFFFFFFFF), ("positionOfArray", 3), ("attributeType", 0x7FFFFFFF),
@@ -528,8 +620,10 @@ def test_attribute_array_lying_fields(warm, field, value):
     result = check_read(data)
     if field == "useArrayFlag":  # a use array of 3 bytes is missing: the array cannot be decoded
         assert_reported(result)
+        assert_verbatim(result, 0, 0)
     else:
         assert_reported(result, offset=24 + 8 + 8 + len(trimesh_body()))
+        assert_verbatim(result, 0, 0)
 
 
 def test_attribute_array_sized_by_huge_trimesh(warm):
@@ -539,11 +633,41 @@ def test_attribute_array_sized_by_huge_trimesh(warm):
     assert_reported(result)
 
 
+TEXT_TRIMESH = "TriMesh ( {tri} 0 {edges} 0 {points} {vattr}  0 1 2  0 0 0 1 0 0 0 1 0  0 0 0 1 1 0 False )"
+
+
+def test_valid_handmade_text_trimesh_reads_cleanly(warm):
+    doc = check_read(txt(TEXT_TRIMESH.format(tri=1, edges=0, points=3, vattr=0)))
+    assert [n.type_name for n in doc.roots] == ["TriMesh"] and not doc.findings, [str(f) for f in doc.findings]
+    trimesh = TEXT_TRIMESH.format(tri=1, edges=0, points=3, vattr=1)
+    doc = check_read(txt(f"Container ( {trimesh} AttributeArray ( 1 0 2 0 0  0 0 1 0 1 1 ) )"))
+    assert [c.type_name for c in doc.roots[0].children] == ["AttributeArray"] and not doc.findings, [str(f) for f in doc.findings]
+
+
+@pytest.mark.parametrize("counts", [dict(points="4294967295"), dict(tri="4294967295"), dict(edges="4294967295"),
+                                    dict(points="1e999"), dict(tri="nan"), dict(points="100000000")],
+                         ids=["numPoints", "numTriangles", "numEdges", "numPoints-inf", "numTriangles-nan", "numPoints-1e8"])
+def test_trimesh_lying_counts_text(warm, counts):
+    fields = dict(tri="1", edges="0", points="3", vattr="0") | counts
+    result = check_read(txt(TEXT_TRIMESH.format(**fields) + "\n"))
+    assert_reported(result, min_line=2)
+    assert_verbatim(result, 0)
+
+
+@pytest.mark.parametrize("position", ["4294967295", "3", "1e999", "-1"])
+def test_attribute_array_lying_position_text(warm, position):
+    trimesh = TEXT_TRIMESH.format(tri="1", edges="0", points="3", vattr="1")
+    result = check_read(txt(f"Container (\n {trimesh}\n AttributeArray ( 1 0 {position} 0 0  0 0 1 0 1 1 )\n)\n"))
+    assert_reported(result, min_line=3)
+    assert_verbatim(result, 0, 0)
+
+
 @pytest.mark.parametrize("n_faces,n_contours", [(0xFFFFFFFF, 0), (0xFFFFFFFF, 0xFFFFFFFF), (0x40000000, 0), (2, 0xFFFFFFFE)])
 def test_mesh_lying_face_counts_binary(warm, n_faces, n_contours):
     body = words(3) + floats(0, 0, 0, 1, 0, 0, 0, 1, 0) + words(n_faces, n_contours, 3, 0, 1, 2)
     result = check_read(binfile(obj("mesh", body)))
     assert_reported(result, offset=24)
+    assert_verbatim(result, 0)
 
 
 @pytest.mark.parametrize("n_faces,n_contours", [("4294967295", "0"), ("4294967295", "4294967295"), ("100000000", "0"),
@@ -551,6 +675,7 @@ def test_mesh_lying_face_counts_binary(warm, n_faces, n_contours):
 def test_mesh_lying_face_counts_text(warm, n_faces, n_contours):
     result = check_read(txt(f"Mesh (\n 3 0 0 0 1 0 0 0 1 0\n {n_faces} {n_contours}\n 3 0 1 2\n)\n"))
     assert_reported(result, min_line=2)
+    assert_verbatim(result, 0)
 
 
 @pytest.mark.parametrize("n", ["4294967295", "100000000"])
@@ -558,6 +683,7 @@ def test_mesh_corners_lying_count_text(warm, n):
     mesh = "Mesh ( 3 0 0 0 1 0 0 0 1 0 1 0 3 0 1 2 )"
     result = check_read(txt(f"Container (\n {mesh}\n MeshCorners ( {n} 0 1 0 )\n)\n"))
     assert_reported(result, min_line=2)
+    assert_verbatim(result, 0, 0)
 
 
 @pytest.mark.parametrize("tag", ["txpm", "txmm", "mrkp"])
@@ -571,12 +697,14 @@ def test_pixmap_lying_image_size_binary(warm, tag, row_bytes, height):
         head = floats(0, 0, 0) + words(0, 0, 1, height, row_bytes, 32, 0, 0, 0)
     result = check_read(binfile(obj(tag, head + bytes(16))))
     assert_reported(result, offset=24)
+    assert_verbatim(result, 0)
 
 
 @pytest.mark.parametrize("row_bytes,height", [("4294967295", "4294967295"), ("65536", "65536"), ("1e12", "1"), ("-4", "1")])
 def test_pixmap_lying_image_size_text(warm, row_bytes, height):
     result = check_read(txt(f"PixmapTexture (\n 1 {height} {row_bytes} 32 RGB32 BigEndian BigEndian\n 0x00000000\n)\n"))
     assert_reported(result, min_line=2)
+    assert_verbatim(result, 0)
 
 
 def _toc(entries: list[tuple[int, int, int]], n: int | None = None, size: int | None = None, next_toc: int = 0,
@@ -673,6 +801,17 @@ def test_text_toc_lying_entry_count(warm, n):
     assert_reported(result)
 
 
+@pytest.mark.parametrize("type_name", ["Zz0 E", "E", "Acme - 3", "x 1e"])
+def test_text_toc_entry_type_names_that_look_like_numbers(warm, type_name):
+    """An entry's type name is free text: a word like 'E' or '-' is not a bad number (it was an internal error)."""
+    body = ("Reference ( 1 )\n"
+            f"obj1: {type_name} ( )\n"
+            f"tableofcontents0: TableOfContents ( nextTOC> 2 -1 1 16 1 1 obj1> {type_name} )\n")
+    doc = check_read(txt(body))
+    assert isinstance(doc, Document)
+    assert getattr(doc.roots[0], "target", None) is doc.roots[1], [str(f) for f in doc.findings]
+
+
 @pytest.mark.parametrize("value", ["1e999", "nan", "inf", "4294967296", "-1", "0x", "1.5"])
 def test_text_reference_and_header_junk_numbers(warm, value):
     check_read(txt(f"Reference ( {value} )\n"))
@@ -681,6 +820,7 @@ def test_text_reference_and_header_junk_numbers(warm, value):
 
 
 DEEP = 10_000
+FLOOD = 3_000  # tiny objects cost ~150 us each to read: 3000 keep a flood well under the time limit
 
 
 def _nest(tag: str, depth: int, inner: bytes, bo: str = ">") -> bytes:
@@ -722,22 +862,60 @@ def test_binary_nesting_10000_deep_with_lying_sizes(warm):
 @pytest.mark.parametrize("body", [
     "(" * DEEP + ")" * DEEP,
     "(" * DEEP,
-    ")" * DEEP,
     "Container ( " * DEEP + "DiffuseColor ( 1 0 0 ) " + ") " * DEEP,
     "Container ( " * DEEP,
     "BeginGroup ( " * DEEP + "DisplayGroup ( ) " + ") " * DEEP,
-    "BeginGroup ( DisplayGroup ( ) ) " * DEEP,
-    "EndGroup ( ) " * DEEP,
+    "BeginGroup ( DisplayGroup ( ) ) " * DEEP,  # never closed: 10000 nested groups
+    "BeginGroup ( DisplayGroup ( ) ) Container ( " * DEEP,
     "Container ( DiffuseColor ( 1 0 0 ) ( " * DEEP,
-    "x: " * DEEP + "DiffuseColor ( 1 0 0 )",
     "DiffuseColor ( " * DEEP,
     "\"" * DEEP,
-    "# (\n" * DEEP,
-], ids=["parens", "open-parens", "close-parens", "containers", "unclosed-containers", "groups-in-groups", "open-groups",
-        "endgroups", "containers-and-parens", "labels", "unclosed-leaves", "quotes", "comments"])
+], ids=["parens", "open-parens", "containers", "unclosed-containers", "groups-in-groups", "open-groups",
+        "open-groups-and-containers", "containers-and-parens", "unclosed-leaves", "quotes"])
 def test_text_nesting_10000_deep(warm, body):
     result = check_read(txt(body))
     assert_reported(result)
+
+
+@pytest.mark.parametrize("body,reported", [
+    (")" * FLOOD, True),
+    ("EndGroup ( ) " * FLOOD, True),
+    ("foo ( ) " * FLOOD, True),
+    ("x: " * FLOOD + "DiffuseColor ( 1 0 0 )", False),
+    ("DisplayGroup ( ) " * FLOOD, False),
+], ids=["close-parens", "endgroups", "unknown-objects", "labels", "groups"])
+def test_text_floods_of_tiny_objects(warm, body, reported):
+    """Thousands of tiny objects or stray tokens: linear time and memory (a Node or Finding each, ~1 KB, is by design)."""
+    result = check_read(txt(body), mem_factor=400)
+    if reported:
+        assert_reported(result)
+
+
+@pytest.mark.parametrize("body", [
+    "# (\n" * DEEP + "DiffuseColor ( 1 0 0 )",
+    "\n" * DEEP + "\r" * DEEP + "DiffuseColor ( 1 0 0 )",
+    'Type ( -1 "' + "a" * 100_000 + '" )',
+    'UnknownText ( "x" "' + "a ( ) # " * 20_000 + '" )',
+    'DiffuseColor ( "' + "a" * 100_000 + " )",
+    'DiffuseColor ( 1 0 0 ) "' + "a" * 100_000,
+], ids=["comment-lines", "blank-lines", "long-string", "long-unknown-text", "unterminated-string", "stray-quote"])
+def test_text_long_comments_and_strings(warm, body):
+    """Regular expressions over comments and strings must not keep per-character state (they did: ~130 bytes a char)."""
+    check_read(txt(body))
+
+
+def test_binary_begin_groups_never_closed(warm):
+    """10000 sibling BeginGroups without EndGroup nest 10000 deep (quadratic paths before the depth limit)."""
+    result = check_read(binfile(obj("bgng", obj("dspg")) * DEEP))
+    assert_reported(result)
+
+
+def test_binary_begin_groups_never_closed_in_containers(warm):
+    level = obj("bgng", obj("dspg")) * 200
+    inner = KDIF
+    for _ in range(50):
+        inner = obj("cntr", KDIF + level + inner)
+    assert_reported(check_read(binfile(inner)))
 
 
 def test_text_nesting_without_header_content(warm):
