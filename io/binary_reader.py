@@ -19,6 +19,7 @@ from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, Thr
 from threedmf.model.node import Node, Ref, UnknownNode, make_node
 from threedmf.model.validate import validate
 
+from .refs import link_references
 from .binary_codec import Context, Mismatch, decode_layout, fixed_size, record_dtype
 
 C_CNTR = fourcc("cntr")
@@ -282,6 +283,9 @@ class BinaryReader:
         if t.category == "group":
             for node in nodes:
                 node.members = []
+        if code != t.code:  # an alternative code ('ornt', 'lida') is kept, as _decode does, so a save reproduces it
+            for node in nodes:
+                node.code = signed32(code)
         self.by_type.setdefault(t.name, []).extend(nodes)
         self.stacked.setdefault(t.name, []).append((nodes, {f.name: records[f.name] for f in layout.fields if f.is_array}))
         if self.toc_targets:
@@ -395,7 +399,7 @@ class BinaryReader:
             values = decode_layout(t.layouts[0], self.data, body, end, self.bo)
         except (Mismatch, struct.error, ValueError):
             self.note(WARNING, "malformed UnknownBinary object kept verbatim", pos, path)
-            return Node(t, {}, raw=bytes(self.data[body:end]), loc=pos)
+            return UnknownNode(code=C_UKBN, raw=bytes(self.data[body:end]), byteorder=self._order, loc=pos)
         code = values["objectType"]
         node = UnknownNode(code=code, name=self.types.get(code), raw=values["objectData"].tobytes(),
                            byteorder="little" if values["byteOrder"] == 1 else "big", loc=pos)
@@ -408,32 +412,18 @@ class BinaryReader:
             values = decode_layout(t.layouts[0], self.data, body, end, self.bo)
         except (Mismatch, struct.error, ValueError):
             self.note(WARNING, "malformed UnknownText object kept verbatim", pos, path)
-            return Node(t, {}, raw=bytes(self.data[body:end]), loc=pos)
+            return UnknownNode(code=C_UKTX, raw=bytes(self.data[body:end]), byteorder=self._order, loc=pos)
         node = UnknownNode(name=values["typeName"].decode("latin-1"), text=values["contents"].decode("latin-1"), loc=pos)
         node.layout = "carrier"
         return node
 
     # -- references ------------------------------------------------------------
     def _resolve_refs(self, doc: Document) -> None:
+        entries: dict[int, Node | str] = {}
         for ref_id, (offset, _type) in self.toc_entries.items():
             target = self.by_offset.get(offset)
-            if target is not None:
-                target.in_toc = True
-                target.ref_id = ref_id
-        for ref in self.refs:
-            entry = self.toc_entries.get(ref.ref_id)
-            if entry is None:
-                self.note(WARNING, f"Reference {ref.ref_id} is not in the table of contents (left unresolved)", ref.loc)
-                continue
-            target = self.by_offset.get(entry[0])
-            if target is None:
-                self.note(WARNING, f"Reference {ref.ref_id} points at offset {entry[0]}, where no object starts (left unresolved)",
-                          ref.loc)
-                continue
-            if target is ref:
-                self.note(WARNING, f"Reference {ref.ref_id} points at itself (left unresolved)", ref.loc)
-                continue
-            ref.target = target
+            entries[ref_id] = target if target is not None else f"points at offset {offset}, where no object starts"
+        link_references(entries, self.refs, self.note)
 
 
 def read_binary(data: bytes) -> Document:

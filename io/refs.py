@@ -86,3 +86,25 @@ def plan_references(doc: Document) -> RefPlan:
     if not plan.ids and (toc is None):
         plan.toc_position = None
     return plan
+
+
+def link_references(entries: dict[int, "Node | str"], refs: list[Ref], note) -> None:
+    """Mark TOC targets and point every Reference at its target (both readers).
+
+    ``entries`` maps each refID of the TOC to the node it names, or to the
+    reason it names none; ``note(severity, message, offset)`` records a finding.
+    """
+    for ref_id, target in entries.items():
+        if isinstance(target, Node):
+            target.in_toc = True
+            target.ref_id = ref_id
+    for ref in refs:
+        target = entries.get(ref.ref_id)
+        if target is None:
+            note("warning", f"Reference {ref.ref_id} is not in the table of contents (left unresolved)", ref.loc)
+        elif not isinstance(target, Node):
+            note("warning", f"Reference {ref.ref_id} {target} (left unresolved)", ref.loc)
+        elif target is ref:
+            note("warning", f"Reference {ref.ref_id} points at itself (left unresolved)", ref.loc)
+        else:
+            ref.target = target

@@ -17,6 +17,7 @@ from threedmf.model.node import Node, Ref, UnknownNode
 from threedmf.model.validate import validate
 from threedmf.model.primitives import ENUM_LOOKUP
 
+from .refs import link_references
 from .text_codec import decode_layout_text
 from .text_lex import LEAF_STOP_RE, NAME_CHUNK_RE, SKIP_RE, BadNumber, LineMap, Mismatch, Tok, Values, token_number
 
@@ -416,27 +417,19 @@ class TextReader:
             doc.toc = ours[0]
             doc.toc.chained = len(self.toc_seen)
         lower = None
+        entries: dict[int, Node | str] = {}
         for ref_id, label in self.toc_entries.items():
             node = self.labels.get(label)
-            if node is None:
+            if node is None:  # Quesa matches labels case-sensitively; fall back to any case
                 if lower is None:
                     lower = {k.lower(): v for k, v in self.labels.items()}
                 node = lower.get(label.lower())
             if node is None:
                 self.note(WARNING, f"table of contents entry {ref_id} names label {label!r}, which no object carries", 0)
-                continue
-            node.in_toc = True
-            node.ref_id = ref_id
-            self.toc_entries[ref_id] = node  # type: ignore[assignment]
-        for ref in self.refs:
-            target = self.toc_entries.get(ref.ref_id)
-            if not isinstance(target, Node):
-                self.note(WARNING, f"Reference {ref.ref_id} is not in the table of contents (left unresolved)", ref.loc)
-                continue
-            if target is ref:
-                self.note(WARNING, f"Reference {ref.ref_id} points at itself (left unresolved)", ref.loc)
-                continue
-            ref.target = target
+                entries[ref_id] = f"names label {label!r}, which no object carries"
+            else:
+                entries[ref_id] = node
+        link_references(entries, self.refs, lambda severity, message, offset: self.note(severity, message, offset or 0))
 
 
 def read_text(data: bytes) -> Document:
