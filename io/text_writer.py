@@ -39,7 +39,11 @@ def format_block(arr: np.ndarray, kind: str, per_line: int, indent: str) -> str:
     if kind[0] == "f":
         if kind == "f4" and big:
             return _format_numbers(flat.astype(np.float32), "f32", per_line, indent, "\n")
-        strs = [format_float(v, kind) for v in flat.astype(np.float32 if kind == "f4" else np.float64).tolist()]
+        if kind == "f4":
+            # numpy's str of a float32 scalar is its shortest round-trip form; iterating the array is cheap
+            strs = [t[:-2] if t.endswith(".0") else t for t in map(str, flat.astype(np.float32))]
+        else:
+            strs = [format_float(v, kind) for v in flat.astype(np.float64).tolist()]
     else:
         if big:
             return _format_numbers(flat.astype(np.int64), "int", per_line, indent, "\n")
