@@ -72,26 +72,34 @@ class BinaryWriter:
                 declared[node.fields["name"].decode("latin-1")] = node.fields["typeID"]
         self.custom_codes.update(declared)
         needed: list[str] = []
+        used = set(self.custom_codes.values())
         for node in self.doc.nodes():
             name = None
             if node.type is not None and node.type.custom:
                 name = node.type.name
-            elif isinstance(node, UnknownNode) and node.name and node.raw is not None and node.code is not None and node.code < 0:
-                name = node.name
+            elif isinstance(node, UnknownNode) and node.raw is not None and node.code is not None and node.code < 0:
+                if node.name:
+                    name = node.name
+                else:
+                    used.add(node.code)  # an undeclared custom code kept verbatim: never hand it to another type
             if name and name not in self.custom_codes and name not in needed:
                 needed.append(name)
-        used = set(self.custom_codes.values())
-        seed = min([-1] + [c - 1 for c in used if c < 0])
+        # the type seed counts down from -1 past the codes in use (conventional codes such as
+        # 0xF0656E61 do not move it), so saving what was read reproduces the TOC's typeSeed
+        seed = -1
         for name in needed:
             code = CUSTOM_CODES.get(name)
             if code is None or code in used:
+                while seed in used:
+                    seed -= 1
                 code = seed
-                seed -= 1
             used.add(code)
             self.custom_codes[name] = code
             data = name.encode("latin-1") + b"\0"
             body = struct.pack(self.bo + "i", code) + data + b"\0" * (pad4(len(data)) - len(data))
             self.emit(self.hdr.pack(fourcc("type"), len(body)) + body)
+        while seed in used:
+            seed -= 1
         self.type_seed = seed
 
     def _code_of(self, node: Node) -> int:

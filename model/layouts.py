@@ -81,5 +81,7 @@ def complete_fields(t: ObjectType, layout: Layout, values: dict) -> dict:
     full = t.layouts[0]
     if layout is full or not set(layout.field_names) <= set(full.field_names):
         return values
+    if layout.when is not None or full.when is not None:
+        return values  # forms chosen by a predicate are alternatives (SubdivisionStyle's c1 is Uns32 or Float32)
     out = {f.name: values[f.name] if f.name in values else default_value(f) for f in full.fields}
     return out

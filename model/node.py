@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import Any, Iterator
 
-from .catalogue import ObjectType, code_to_tag
+from .catalogue import ObjectType, code_to_tag, default_value
 from .catalogue_data import CATALOGUE
 
 
@@ -166,7 +166,11 @@ def new(type_name: str, children: list[Node] | None = None, members: list[Node] 
     values.update(fields)
     layout = t.preferred_layout
     if layout is not None and not layout.accepts(values):
-        layout = next((lay for lay in t.layouts if set(lay.field_names) <= set(values) and lay.accepts(values)), layout)
+        for lay in t.layouts:  # an alternative form (SubdivisionStyle Constant), with its own defaults for the rest
+            trial = {f.name: default_value(f) for f in lay.fields} | fields
+            if lay.accepts(trial):
+                layout, values = lay, trial
+                break
     node = Node(t, {k: values[k] for k in (layout.field_names if layout else ())} | {k: v for k, v in fields.items()},
                 children, members, layout=layout.name if layout else None)
     return node

@@ -202,7 +202,7 @@ def test_is_inline_keyword_reads_from_text():
 def test_flag_values_are_powers_of_two():
     for table in FLAG_TABLES:
         for keyword_, value in ENUMS[table].items():
-            assert value == 0 or value & (value - 1) == 0 or table == "WriteSwitch", f"{table}.{keyword_} = {value}"
+            assert value == 0 or value & (value - 1) == 0, f"{table}.{keyword_} = {value}"
 
 
 def test_canonical_enum_keywords_are_first_spellings():
