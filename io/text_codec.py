@@ -17,6 +17,7 @@ from threedmf.model.values import Ragged
 from .binary_codec import attribute_array_shape, split_records, Mismatch as BinaryMismatch
 from .text_lex import Mismatch, Tok, Values, quote, token_number, unescape
 
+F32_OVERFLOW = float.fromhex("0x1.ffffffp+127")  # the smallest magnitude that rounds to infinity in float32
 _INT_RANGES = {"u1": (0, 0xFF), "i1": (-0x80, 0x7F), "u2": (0, 0xFFFF), "i2": (-0x8000, 0x7FFF),
                "u4": (0, 0xFFFFFFFF), "i4": (-0x80000000, 0x7FFFFFFF), "u8": (0, 2**64 - 1), "i8": (-2**63, 2**63 - 1)}
 
@@ -81,7 +82,11 @@ def _scalar(value, kind: str, enum: str | None):
     else:
         number = value
     if kind[0] == "f":
-        return float(np.float32(number)) if kind == "f4" else float(number)
+        if kind == "f4":
+            if F32_OVERFLOW <= abs(number) < float("inf"):
+                raise Mismatch  # not a Float32: keep the object verbatim rather than turn it into infinity
+            return float(np.float32(number))
+        return float(number)
     if number != number or number in (float("inf"), float("-inf")) or number != int(number):
         raise Mismatch
     lo, hi = _INT_RANGES[kind]
@@ -112,6 +117,10 @@ def _decode_flags(values: Values, table: str) -> int:
 
 def _to_dtype(arr: np.ndarray, kind: str) -> np.ndarray:
     if kind[0] == "f":
+        if kind == "f4" and arr.size:
+            magnitude = np.abs(arr)
+            if np.any((magnitude >= F32_OVERFLOW) & np.isfinite(magnitude)):
+                raise Mismatch  # beyond Float32: kept verbatim, not silently made infinite
         return arr.astype(np.dtype(kind))
     if arr.size:
         if not np.all(np.isfinite(arr)) or not np.array_equal(arr, np.floor(arr)):

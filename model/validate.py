@@ -345,15 +345,24 @@ def validate(doc, deep: bool = False, stacked: dict | None = None,
     else:
         by_type = {name: nodes for name, nodes in by_type.items() if name in CHECKS}
     problems: list[tuple[Node, str, str]] = []
+    with np.errstate(all="ignore"):  # NaN or huge coordinates are reported as degenerate, not warned about
+        _run_checks(by_type, deep, stacked or {}, problems)
+    if not problems:
+        return
+    yield from _with_paths(doc, problems)
+
+
+def _run_checks(by_type: dict[str, list[Node]], deep: bool, stacked: dict, problems: list) -> None:
     for name, nodes in by_type.items():
         batch = BATCH_CHECKS.get(name)
         if batch is not None and len(nodes) > 1:
-            problems.extend(batch(nodes, deep, (stacked or {}).get(name, [])))
+            problems.extend(batch(nodes, deep, stacked.get(name, [])))
             continue
         for node in nodes:
             problems.extend((node, severity, message) for severity, message in check_node(node, deep))
-    if not problems:
-        return
+
+
+def _with_paths(doc, problems: list) -> Iterator[tuple[tuple[str, ...], Node, str, str]]:
     paths: dict[int, tuple[str, ...]] = {}
     wanted = {id(n) for n, _, _ in problems}
     for path, node in doc.walk():

@@ -376,3 +376,10 @@ def test_text_findings_carry_line_and_column():
     finding = next(f for f in doc.findings if f.severity == "warning")
     assert (finding.location.line, finding.location.column) == (3, 20), "points at the bad value"
     assert finding.path == "1"
+
+
+def test_a_number_beyond_float32_keeps_the_object_verbatim():
+    doc = read_bytes(b"3DMetafile ( 1 6 Normal toc> )\nDiffuseColor ( 1 1e39 0 )\nTriangle ( 0 0 0 1 0 0 0 1e40 0 )\n")
+    assert [n.category for n in doc.roots] == ["unknown", "unknown"]
+    assert sum(f.severity == "warning" for f in doc.findings) == 2
+    assert b"DiffuseColor ( 1 1e39 0 )" in write_bytes(doc, "text")
