@@ -12,7 +12,9 @@ the results of the slow reference routines:
   (correct rounding, signed zeros, ``nan``/``inf``).
 * :func:`format_numbers` / :func:`format_float32` write float32 values with
   the *shortest* digit string that reads back (through ``float()`` and a cast
-  to float32) to the identical bit pattern, and integers in plain decimal.
+  to float32) to the identical bit pattern -- the digits numpy's
+  ``repr(np.float32(x))`` picks -- in %g style (positional for decimal
+  exponents -4..14, so 0.0001 but 1e-05), and integers in plain decimal.
 
 The vectorised paths only handle cases that can be proven exact with float64
 arithmetic (see the notes at each step); the few elements outside them are
@@ -58,7 +60,6 @@ class NumberSyntaxError(ValueError):
 # ---------------------------------------------------------------------------
 
 _U64 = np.uint64
-_ASCII_ZEROS = 0x3030303030303030  # b'00000000' read as a little-endian uint64
 
 # Exact float64 powers of ten: 10**k is exactly representable for k <= 22
 # (5**22 < 2**53), which is what makes single multiply/divide steps correctly
@@ -75,83 +76,36 @@ _NEAR_POW10 = np.array([float(f"1e{e}") for e in range(_POW10_LO, 61)])
 # Exact integer powers of ten for the formatter.
 _INT_POW10 = np.array([10**k for k in range(20)], dtype=np.uint64)
 
-# _BYTE_MASK[c] is a 16-byte little-endian mask (two uint64 words) whose first
-# c bytes are 0xFF: "columns < c" of a 16-byte token window.
-_BYTE_MASK = np.zeros((17, 2), dtype=np.uint64)
-for _c in range(17):
-    _m = (1 << (8 * _c)) - 1
-    _BYTE_MASK[_c, 0] = _m & 0xFFFFFFFFFFFFFFFF
-    _BYTE_MASK[_c, 1] = _m >> 64
-del _c, _m
-
-# _TOKEN_MASK[L] has the low L bits set (L = 17 marks over-long tokens).
-_TOKEN_MASK = np.array([(1 << k) - 1 for k in range(18)], dtype=np.uint32)
-
-
-def _swar_8digits_to_int(words: np.ndarray) -> np.ndarray:
-    """Value of 8 decimal digits held one per byte (first byte most significant).
-
-    ``words`` are uint64 whose bytes are digit values 0..9.  This is the well
-    known SWAR reduction (pairs, then quads, then the 8-digit number), which
-    replaces a 16-iteration Horner loop by a handful of whole-array ops.
-    """
-    v = words * _U64(10) + (words >> _U64(8))
-    lo = (v & _U64(0x000000FF000000FF)) * _U64(100 + (1000000 << 32))
-    hi = ((v >> _U64(16)) & _U64(0x000000FF000000FF)) * _U64(1 + (10000 << 32))
-    lo += hi
-    lo >>= _U64(32)
-    return lo
-
-
-def _swar_int_to_8digits(v: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`_swar_8digits_to_int` for uint64 ``v < 10**8``.
-
-    Splits the number into 4+4, then 2+2, then 1+1 digit lanes inside one
-    uint64 using exact multiply-shift divisions (valid for these ranges:
-    v < 4.9e8 for /10**4, x < 43699 for /100, y < 179 for /10), so the result
-    holds the 8 digits (with leading zeros) in text order, one per byte.
-    """
-    hi = (v * _U64(109951163)) >> _U64(40)  # v // 10**4
-    x = v - hi * _U64(10000)
-    x <<= _U64(32)
-    x |= hi
-    h = ((x * _U64(5243)) >> _U64(19)) & _U64(0x0000007F0000007F)  # // 100
-    x -= h * _U64(100)
-    x <<= _U64(16)
-    x |= h
-    h = ((x * _U64(103)) >> _U64(10)) & _U64(0x000F000F000F000F)  # // 10
-    x -= h * _U64(10)
-    x <<= _U64(8)
-    x |= h
-    return x
-
-
-def _leading_zero_bytes(words: np.ndarray) -> np.ndarray:
-    """Number of leading (text order = low-order) zero bytes of each uint64.
-
-    Uses count-trailing-zeros computed as popcount((w - 1) & ~w); gives 8 for 0.
-    """
-    t = (words - _U64(1)) & ~words
-    return np.bitwise_count(t) >> np.uint8(3)
-
-
 # ---------------------------------------------------------------------------
 # Parsing
 # ---------------------------------------------------------------------------
 
-_BLOCK_BYTES = 1 << 18  # text per block: keeps all temporaries cache resident
-_FRONT_PAD = 16  # lets 16-byte windows ending inside the first token be read
-_BACK_PAD = 32  # lets 16-byte windows start at the last token
+_BLOCK_BYTES = 1 << 18  # text per block: keeps the work arrays cache resident
+_FRONT_PAD = 16  # room before the first token (windows may start there)
+_BACK_PAD = 32  # room for the 16-byte window of the last token
 
 _TOKEN_RE = re.compile(
     rb"[+-]?(?:(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
     rb"|(?i:inf|infinity|nan))"
 )
 
+# Byte masks "columns < c" of a 16-byte window, as two little-endian uint64.
+_BYTES_BELOW = np.tri(17, 16, -1, dtype=np.uint8).__mul__(255).view(np.uint64).reshape(17, 2)
 
-def _separator_mask(b: np.ndarray) -> np.ndarray:
+# Reading the '.' at column p_dot as a 0 digit gives R = M*10**z + 9*I*10**(15-p_dot)
+# (M mantissa, I its integer part, z = 16 - p_exp).  I = floor(R / 10**(16-p_dot))
+# exactly (the quotient's fraction is < 0.1); p_dot = 16 (no '.') makes I = 0.
+_INT_DIV = np.array([10.0 ** (16 - p) for p in range(16)] + [1e17])
+_INT_FIX = np.array([9.0 * 10.0 ** (15 - p) for p in range(16)] + [0.0])
+
+# Entry 2*k + neg is +-10**k (k <= 22): dividing by it rounds once and is
+# symmetric, so the sign (also of a zero) comes out right.
+_SIGNED_POW10 = np.array([sgn * 10.0**k for k in range(_MAX_EXACT_K + 1) for sgn in (1.0, -1.0)])
+
+
+def _separator_mask(b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Separator bytes: every byte <= 0x20 (space and controls), DEL and ','."""
-    m = b <= 32
+    m = np.less_equal(b, 32, out=out)
     m |= b == 44
     m |= b == 127
     return m
@@ -214,165 +168,313 @@ def _parse_token_slow(tok: bytes, offset: int) -> float:
     return float(tok)
 
 
-def _pack_columns(mask: np.ndarray) -> np.ndarray:
-    """Pack an (N, 16) bool matrix into one uint16 bit mask per row (bit j = col j)."""
-    return np.packbits(mask.reshape(-1), bitorder="little").view("<u2")
+class _Scratch:
+    """Named work arrays reused from block to block.
+
+    Each block needs a few MB of temporaries.  Allocating them afresh makes
+    the C allocator return and re-fetch the pages from the OS every block;
+    the resulting page faults cost more than the arithmetic, so the big
+    temporaries are views of buffers kept for the whole call.
+    """
+
+    def __init__(self) -> None:
+        self._store: dict[str, np.ndarray] = {}
+
+    def __call__(self, name: str, shape: int | tuple[int, ...], dtype) -> np.ndarray:
+        shape = (shape,) if isinstance(shape, int) else shape
+        size = int(np.prod(shape))
+        buf = self._store.get(name)
+        if buf is None or buf.size < size:
+            buf = np.empty(size + size // 4 + 16, dtype=dtype)
+            self._store[name] = buf
+        return buf[:size].reshape(shape)
 
 
-def _parse_block(block: np.ndarray, base: int) -> np.ndarray:
-    """Parse one block of text (which does not end inside a token).
+class _BlockParser:
+    """Vectorised parser for one block of text that does not split a token.
 
     Fast path, per token of at most 16 bytes:
 
-    1. token boundaries from the separator mask (edges of separator runs);
+    1. token boundaries are the edges of separator runs;
     2. each token's 16-byte window is gathered into an (N, 16) matrix; byte
-       classes (digit, '.', 'e/E', sign) become 16-bit masks per token, from
-       which grammar validity and the positions of '.' and 'e' follow with a
-       few bit operations (popcount / lowest set bit);
-    3. the mantissa digits are isolated in the window (the '.' is squeezed
-       out by a 128-bit byte shift) and turned into an integer with SWAR
-       arithmetic; exponents come from the last <= 3 bytes of the token;
-    4. value = mantissa * 10**k or mantissa / 10**-k with mantissa < 2**53
-       and |k| <= 22, which is one correctly rounded IEEE operation on exact
-       operands, hence bit-identical to ``float(token)``.
+       classes (digit, '.', and for the few tokens with other characters
+       also 'e/E' and sign) become 16-bit masks per token, from which grammar
+       validity and the columns of '.' and 'e' follow with a few bit
+       operations (popcount(b - 1) is the column of a single bit b);
+    3. the digits left of the 'e' are read as one integer R (the '.' as a 0
+       digit) with SWAR arithmetic: R = M * 10**z + 9 * I * 10**(15 - p_dot)
+       where M is the mantissa, I its integer part and z = 16 - p_exp;
+       removing the second term is exact in float64 (all terms < 2**53);
+    4. value = (M * 10**z) * 10**k or / 10**-k with |k| <= 22: one correctly
+       rounded IEEE operation on exact operands (M * 10**z < 2**53 or its
+       odd part is), hence bit-identical to ``float(token)``; tokens with
+       k < -22 are retried as M * 10**(k + z) (Clinger's fast path).
 
     Tokens outside those limits (long, many digits, big exponents, nan/inf,
     garbage) go through :func:`_parse_token_slow` in text order, so the first
     invalid token is the one reported.
     """
-    n = block.size
-    buf = np.empty(_FRONT_PAD + n + _BACK_PAD, dtype=np.uint8)
-    buf[:_FRONT_PAD] = 32
-    buf[_FRONT_PAD : _FRONT_PAD + n] = block
-    buf[_FRONT_PAD + n :] = 32
 
-    sep = _separator_mask(buf)
-    edges = np.not_equal(sep[1:], sep[:-1]).nonzero()[0]
-    starts = edges[0::2] + 1
-    ends = edges[1::2] + 1
-    ntok = starts.size
-    if ntok == 0:
-        return np.empty(0)
-    length = ends - starts
+    def __init__(self) -> None:
+        self.s = _Scratch()
 
-    windows = np.ndarray((buf.size - 15,), dtype="V16", buffer=buf, strides=(1,))
-    win = windows[starts]
-    chars = win.view(np.uint8).reshape(ntok, 16)
+    def parse(self, block: np.ndarray, base: int) -> np.ndarray:
+        """Values of the tokens of ``block`` (whose first byte is ``base``)."""
+        buf = self._load(block)
+        starts, ends = self._tokens(buf)
+        ntok = starts.size
+        if ntok == 0:
+            return np.empty(0)
+        s = self.s
+        windows = np.ndarray((buf.size - 15,), dtype="V16", buffer=buf, strides=(1,))
+        win = windows[starts]  # fancy indexing beats np.take(out=) here
+        chars = win.view(np.uint8).reshape(ntok, 16)
+        length = np.subtract(ends, starts, out=s("length", ntok, np.int32), casting="unsafe")
+        len8 = np.minimum(length, 17, out=s("len8", ntok, np.uint8), casting="unsafe")
+        tmask = _token_masks(len8)
+        first = buf[starts]
+        neg = first == 45
 
-    tmask = np.take(_TOKEN_MASK, np.minimum(length, 17)).astype(np.uint16)
-    dig = _pack_columns((chars - np.uint8(48)) < np.uint8(10)) & tmask
-    dot = _pack_columns(chars == 46) & tmask
-    exp = _pack_columns((chars | np.uint8(32)) == 101) & tmask
-    sgn = _pack_columns((chars == 43) | (chars == 45)) & tmask
+        digits = s("digits", (ntok, 16), np.uint8)
+        dig, dot = self._digit_dot_masks(chars, tmask, digits)
+        ok = self._check_plain(dig, dot, tmask, len8, first, neg)
+        p_exp = len8.copy()
+        other = np.flatnonzero(~ok & (len8 <= 16))
+        if other.size:
+            k_exp = self._check_exponent_tokens(buf, starts, ends, win, other, dig, dot, tmask, len8, ok, p_exp)
 
-    # Grammar checks: anything set in `bad` breaks  [+-]? mant ([eE] [+-]? D+)?
-    exp_m1 = exp - np.uint16(1)
-    dot_m1 = dot - np.uint16(1)
-    mant = exp_m1 & tmask  # bits before the 'e' (all token bits if none)
-    bad = tmask & ~(dig | dot | exp | sgn)  # other characters
-    bad |= exp & exp_m1  # two 'e'
-    bad |= dot & dot_m1  # two '.'
-    bad |= dot & ~mant  # '.' in the exponent
-    bad |= sgn & ~(np.uint16(1) | (exp << np.uint16(1)))  # misplaced sign
-    ok = bad == 0
-    ok &= (dig & mant) != 0  # mantissa has a digit
-    has_exp = exp != 0
-    ok &= ~has_exp | ((dig & ~mant) != 0)  # exponent has a digit
-    ok &= length <= 16
+        r = self._digits(digits, p_exp, ok)
+        p_dot = np.bitwise_count(dot - np.uint16(1))  # 16 without '.'
+        p_dot_i = p_dot.astype(np.intp)
+        ip = np.divide(r, np.take(_INT_DIV, p_dot_i), out=s("ip", ntok, np.float64))
+        np.floor(ip, out=ip)
+        ip *= np.take(_INT_FIX, p_dot_i)
+        r -= ip  # now M * 10**z exactly
 
-    p_exp = np.minimum(np.bitwise_count(exp_m1), length).astype(np.intp)
-    p_dot = np.bitwise_count(dot_m1).astype(np.intp)  # 16 if no '.'
-    has_dot = dot != 0
-    lead = (sgn & np.uint16(1)).astype(np.intp)
-    nfrac = np.where(has_dot, p_exp - p_dot - 1, 0)
+        # k = exponent - nfrac - z:  p_dot - 15 with a '.', else p_exp - 16.
+        k = np.subtract(p_exp, 16, out=s("k", ntok, np.int16), dtype=np.int16)
+        k += (dot != 0) * (p_dot.astype(np.int16) + 1 - p_exp)
+        if other.size:
+            k[other] += k_exp
 
-    mantissa, mant_ok = _window_mantissa(win, p_exp, p_dot, has_dot, lead)
-    ok &= mant_ok
+        values = s("values", ntok, np.float64)
+        fast = self._scale(r, k, neg, values)
+        fast &= ok
+        retry = np.flatnonzero(ok & ~fast)
+        if retry.size:
+            self._scale_other(r, k, p_exp, neg, retry, values, fast)
+        for i in np.flatnonzero(~fast).tolist():
+            a, b = int(starts[i]), int(ends[i])
+            values[i] = _parse_token_slow(buf[a:b].tobytes(), base + a - _FRONT_PAD)
+        return values
 
-    k = -nfrac
-    _apply_exponents(buf, starts, ends, length, p_exp, has_exp & ok, k, ok)
-    ok &= np.abs(k) <= _MAX_EXACT_K
-    kk = np.clip(k, -_MAX_EXACT_K, _MAX_EXACT_K)
-    values = mantissa * np.take(_EXACT_POW10, np.maximum(kk, 0))
-    values /= np.take(_EXACT_POW10, np.maximum(-kk, 0))
-    np.negative(values, out=values, where=chars[:, 0] == 45)
+    def _load(self, block: np.ndarray) -> np.ndarray:
+        """Copy the block between separator paddings."""
+        n = block.size
+        buf = self.s("buf", _FRONT_PAD + n + _BACK_PAD, np.uint8)
+        buf[:_FRONT_PAD] = 32
+        buf[_FRONT_PAD : _FRONT_PAD + n] = block
+        buf[_FRONT_PAD + n :] = 32
+        return buf
 
-    slow = np.flatnonzero(~ok)
-    for i in slow.tolist():
-        s, e = int(starts[i]), int(ends[i])
-        values[i] = _parse_token_slow(buf[s:e].tobytes(), base + s - _FRONT_PAD)
-    return values
+    def _tokens(self, buf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(starts, ends) of the tokens: the edges of the separator runs."""
+        s = self.s
+        sep = s("sep", buf.size, bool)
+        tmp = s("tmp", buf.size, bool)
+        np.less_equal(buf, 32, out=sep)
+        sep |= np.equal(buf, 44, out=tmp)
+        sep |= np.equal(buf, 127, out=tmp)
+        tmp[0] = False
+        np.not_equal(sep[1:], sep[:-1], out=tmp[1:])  # tmp[i]: sep[i-1] != sep[i]
+        edges = tmp.nonzero()[0]  # the padding makes them start/end pairs
+        return edges[0::2], edges[1::2]
+
+    def _digit_dot_masks(self, chars, tmask, digits) -> np.ndarray:
+        """16-bit masks (bit j = column j) of the digits and dots of each token.
+
+        ``digits`` receives the (N, 16) digit values of all window bytes, 0
+        for non-digits.  np.packbits packs "non-zero", so the dots are packed
+        inverted from ``chars ^ '.'`` (one operation instead of two).
+        """
+        ntok = chars.shape[0]
+        cls = self.s("classes", (2, ntok, 16), np.uint8)
+        np.subtract(chars, 48, out=digits)
+        np.less(digits, 10, out=cls[0].view(bool))
+        np.bitwise_xor(chars, 46, out=cls[1])
+        masks = np.packbits(cls.reshape(-1), bitorder="little").view("<u2").reshape(2, ntok)
+        np.bitwise_not(masks[1], out=masks[1])
+        masks &= tmask
+        digits *= cls[0]
+        return masks
+
+    @staticmethod
+    def _check_plain(dig, dot, tmask, len8, first, neg) -> np.ndarray:
+        """Tokens  [+-]? (D+ ['.' D*] | '.' D+)  of at most 16 bytes."""
+        rest = dig | dot
+        rest ^= tmask  # columns that are neither digit nor '.'
+        lead_sign = neg | (first == 43)
+        ok = rest == 0
+        ok |= (rest == 1) & lead_sign
+        ok &= (dot & (dot - np.uint16(1))) == 0  # at most one '.'
+        ok &= dig != 0
+        ok &= len8 <= 16
+        return ok
+
+    def _check_exponent_tokens(self, buf, starts, ends, win, idx, dig, dot, tmask, len8, ok, p_exp) -> np.ndarray:
+        """Grammar check of the tokens ``idx`` that have other characters.
+
+        Valid means  [+-]? (D+ ['.' D*] | '.' D+) [eE] [+-]? D{1,3}  (longer
+        exponents are left to the slow path).  Updates ``ok`` and ``p_exp``
+        and returns the exponent values.  A single-bit mask b gives b - 1 =
+        the bits below it.
+        """
+        c = win[idx].view(np.uint8).reshape(idx.size, 16)
+        tm, dg, dt = tmask[idx], dig[idx], dot[idx]
+        cls = np.empty((2,) + c.shape, dtype=np.uint8)
+        np.bitwise_or(c, 32, out=cls[0])
+        cls[0] ^= np.uint8(101)  # 0 at 'e'/'E'
+        np.subtract(c, 43, out=cls[1])  # '+' -> 0, '-' -> 2
+        cls[1] &= np.uint8(0xFD)
+        masks = np.packbits(cls.reshape(-1), bitorder="little").view("<u2").reshape(2, idx.size)
+        np.bitwise_not(masks, out=masks)
+        masks &= tm
+        exp, sgn = masks
+        one = np.uint16(1)
+        exp_m1 = exp - one
+        mant = exp_m1 & tm  # columns before the 'e'
+        bad = dg | dt
+        bad |= exp
+        bad |= sgn
+        bad ^= tm  # other characters
+        bad |= exp & exp_m1  # two 'e'
+        bad |= dt & (dt - one)  # two '.'
+        bad |= dt & ~mant  # '.' in the exponent
+        bad |= sgn & ~(one | (exp << one))  # sign not first nor right after 'e'
+        good = bad == 0
+        good &= exp != 0
+        good &= (dg & mant) != 0  # a mantissa digit
+        good &= dg > mant  # an exponent digit (above the 'e')
+        pe = np.bitwise_count(exp_m1)
+        p_exp[idx] = np.minimum(pe, len8[idx])
+        kexp = self._exponent_values(buf, starts[idx], ends[idx], pe, good)
+        ok[idx] = good
+        return kexp
+
+    @staticmethod
+    def _exponent_values(buf, starts, ends, p_exp, good) -> np.ndarray:
+        """Values of exponents of at most 3 digits (``good`` cleared otherwise)."""
+        e = ends
+        at = starts + p_exp + 1  # first byte after the 'e'
+        sign_ch = buf[at]
+        eneg = sign_ch == 45
+        ndig = e - at - (eneg | (sign_ch == 43))
+        d1 = buf[e - 1].astype(np.int16) - 48
+        d2 = buf[e - 2].astype(np.int16) - 48
+        d3 = buf[e - 3].astype(np.int16) - 48
+        val = d1 + (ndig >= 2) * 10 * d2 + (ndig >= 3) * 100 * d3
+        good &= ndig <= 3
+        val[~good] = 0
+        return np.where(eneg, -val, val).astype(np.int16)
+
+    def _digits(self, digits, p_exp, ok) -> np.ndarray:
+        """R: the digits left of the 'e' as one 16-digit number, in float64.
+
+        The digit matrix is read as two little-endian uint64 (byte j = column
+        j), columns from the 'e' on are masked to 0 and SWAR turns the 16
+        digit bytes into R = sum d_j 10**(15 - j).  Sets ok = False where
+        R >= 2**53 with a full 16-column mantissa (not exact in float64).
+        """
+        s = self.s
+        ntok = p_exp.size
+        w = digits.view(np.uint64).reshape(ntok, 2)
+        w &= np.take(_BYTES_BELOW, p_exp.astype(np.intp), axis=0, mode="clip")
+        _swar_8digits_to_int_inplace(w)
+        r = np.multiply(w[:, 0], _U64(100000000), out=s("r", ntok, np.uint64))
+        r += w[:, 1]
+        ok &= (p_exp < 16) | (r < _U64(1 << 53))
+        rf = s("rf", ntok, np.float64)
+        np.copyto(rf, r, casting="unsafe")
+        return rf
+
+    def _scale(self, r, k, neg, values) -> np.ndarray:
+        """values = +-r / 10**-k where -22 <= k <= 0 (one rounding); returns that mask.
+
+        Without an explicit exponent k is always in that range.
+        """
+        ki = np.negative(k, out=self.s("ki", k.size, np.int16))
+        fast = ki.view(np.uint16) <= np.uint16(_MAX_EXACT_K)
+        np.clip(ki, 0, _MAX_EXACT_K, out=ki)
+        ki <<= 1
+        ki |= neg
+        np.divide(r, np.take(_SIGNED_POW10, ki), out=values)
+        return fast
+
+    @staticmethod
+    def _scale_other(r, k, p_exp, neg, idx, values, fast) -> None:
+        """The remaining exponents, still with exactly one rounding.
+
+        r * 10**k for 0 < k <= 22; otherwise with M = r / 10**z (exact) and
+        k2 = k + z: M * 10**k2 or M / 10**-k2 for |k2| <= 22, or
+        (M * 10**(k2 - 22)) * 10**22 when the first product is < 2**53
+        (hence exact).  Elements still left are kept for the slow path.
+        """
+        r, k = r[idx], k[idx].astype(np.intp)
+        z = 16 - p_exp[idx].astype(np.intp)
+        direct = (k > 0) & (k <= _MAX_EXACT_K)
+        mant = np.where(direct, r, r / np.take(_EXACT_POW10, z))
+        k = np.where(direct, k, k + z)
+        big = k > _MAX_EXACT_K
+        pre = np.take(_EXACT_POW10, np.clip(k - _MAX_EXACT_K, 0, _MAX_EXACT_K))
+        mant = np.where(big, mant * pre, mant)
+        good = np.where(big, (mant < 2.0**53) & (k <= 2 * _MAX_EXACT_K), np.abs(k) <= _MAX_EXACT_K)
+        k = np.where(big, _MAX_EXACT_K, np.clip(k, -_MAX_EXACT_K, _MAX_EXACT_K))
+        mant *= np.take(_EXACT_POW10, np.maximum(k, 0))
+        mant /= np.take(_EXACT_POW10, np.maximum(-k, 0))
+        np.negative(mant, out=mant, where=neg[idx])
+        values[idx[good]] = mant[good]
+        fast[idx[good]] = True
 
 
-def _window_mantissa(
-    win: np.ndarray,
-    p_exp: np.ndarray,
-    p_dot: np.ndarray,
-    has_dot: np.ndarray,
-    lead: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Mantissa digits of each token window as an exact float64 integer.
+def _blend(cond: np.ndarray, a, b):
+    """np.where(cond, a, b) as b + cond * (a - b).
 
-    Returns (mantissa, ok); ok is False where the digits do not fit the fast
-    path (value >= 2**53 with 16 digits).  The window is treated as a 128-bit
-    little-endian number whose byte j is column j of the token.
+    np.where branches per element and costs ~5 ns each on unpredictable
+    masks; the arithmetic form vectorises (exact for integers and for the
+    integral floats it is used on).
     """
-    w = win.view(np.uint64).reshape(-1, 2) ^ _U64(_ASCII_ZEROS)  # digit values
-    # Squeeze out the '.': columns 0..p_dot take the byte to their left.
-    shifted = w << _U64(8)
-    shifted[:, 1] |= w[:, 0] >> _U64(56)
-    prefix = np.take(_BYTE_MASK, np.where(has_dot, p_dot + 1, 0), axis=0)
-    shifted ^= w
-    shifted &= prefix
-    w ^= shifted
-    # Keep only mantissa columns [lead + has_dot, p_exp).
-    keep = np.take(_BYTE_MASK, p_exp, axis=0)
-    keep ^= np.take(_BYTE_MASK, lead + has_dot, axis=0)
-    w &= keep
-    v = _swar_8digits_to_int(w)
-    full = v[:, 0] * _U64(100000000) + v[:, 1]  # = mantissa * 10**(16 - p_exp)
-    ok = (p_exp < 16) | (full < _U64(1 << 53))
-    # full is exact in float64 (it is < 2**53, or its odd part is), and so is
-    # the quotient, an integer < 2**53.
-    mantissa = full.astype(np.float64)
-    mantissa /= np.take(_EXACT_POW10, 16 - p_exp)
-    return mantissa, ok
+    return b + cond * (np.asarray(a) - b)
 
 
-def _apply_exponents(
-    buf: np.ndarray,
-    starts: np.ndarray,
-    ends: np.ndarray,
-    length: np.ndarray,
-    p_exp: np.ndarray,
-    sel: np.ndarray,
-    k: np.ndarray,
-    ok: np.ndarray,
-) -> None:
-    """Add the explicit exponent of tokens ``sel`` to ``k`` (in place).
+def _token_masks(len8: np.ndarray) -> np.ndarray:
+    """(1 << length) - 1 as uint16 (all ones for length >= 16)."""
+    t = np.left_shift(np.uint16(1), len8, dtype=np.uint16)
+    t -= np.uint16(1)
+    return t
 
-    Exponents with more than 3 digits are left to the slow path (``ok``).
+
+def _swar_8digits_to_int_inplace(w: np.ndarray) -> None:
+    """In place: uint64 words of 8 digit bytes (first byte most significant) -> value.
+
+    Three multiply-shift rounds merge digits into pairs, pairs into quads and
+    quads into the 8-digit number (each partial fits its lane, so no carries
+    cross lanes; the top lane's overflow past bit 63 is never needed).
     """
-    idx = np.flatnonzero(sel)
-    if idx.size == 0:
-        return
-    e = ends[idx]
-    sign_ch = buf[starts[idx] + p_exp[idx] + 1]
-    neg = sign_ch == 45
-    ndig = length[idx] - p_exp[idx] - 1 - (neg | (sign_ch == 43))
-    d1 = buf[e - 1].astype(np.intp) - 48
-    d2 = buf[e - 2].astype(np.intp) - 48
-    d3 = buf[e - 3].astype(np.intp) - 48
-    val = d1 + (ndig >= 2) * 10 * d2 + (ndig >= 3) * 100 * d3
-    k[idx] += np.where(neg, -val, val)
-    ok[idx] &= ndig <= 3
+    w *= _U64(10 * 256 + 1)  # byte 2i+1: 10*d[2i] + d[2i+1]
+    w >>= _U64(8)
+    w &= _U64(0x00FF00FF00FF00FF)
+    w *= _U64(100 * 65536 + 1)  # 16-bit lane 2i+1: 100*pair[2i] + pair[2i+1]
+    w >>= _U64(16)
+    w &= _U64(0x0000FFFF0000FFFF)
+    w *= _U64(10000 * (1 << 32) + 1)
+    w >>= _U64(32)
 
 
 class _GrowingArray:
-    """float64 output buffer grown in place (realloc), avoiding a final concat."""
+    """Output buffer grown in place (realloc), avoiding a final concatenation."""
 
-    def __init__(self, capacity: int) -> None:
-        self.data = np.empty(max(capacity, 16))
+    def __init__(self, capacity: int, dtype=np.float64) -> None:
+        self.data = np.empty(max(capacity, 16), dtype=dtype)
         self.size = 0
 
     def extend(self, values: np.ndarray) -> None:
@@ -402,117 +504,207 @@ def parse_numbers(buf, start: int = 0, end: int | None = None) -> np.ndarray:
     if end <= start:
         return np.empty(0)
     out = _GrowingArray((end - start) // 6 + 64)
+    parser = _BlockParser()
     for pos, stop in _blocks(data, start, end):
-        out.extend(_parse_block(data[pos:stop], pos))
+        out.extend(parser.parse(data[pos:stop], pos))
     return out.finish()
 
 
 # ---------------------------------------------------------------------------
-# Formatting: layout shared by integers and floats
+# Formatting: text assembled from 4-byte pieces
 # ---------------------------------------------------------------------------
+#
+# Every value becomes a row of "slots", each an index into one table of
+# 4-byte pieces (NUL padded): groups of 4 digits in several styles, signs,
+# exponents, the indent and the line end.  One np.take turns all rows into
+# bytes and the NULs are squeezed out at the end.  A lookup per 4 digits
+# replaces per-digit division, and no Python-level work is done per value.
 
-_FORMAT_BLOCK = 1 << 15  # values per block
+_FORMAT_BLOCK = 1 << 15  # values per block (keeps the work arrays in cache)
+_PAGE = 10000  # table pages hold one piece per 4-digit group value
+# Pages: FULL '0042', LEAD '\0\0' '42' (no leading zeros, '0' for 0), BLANK,
+# STRIP '42' for 4200 (no trailing zeros), NEGLEAD '-42' (g < 1000),
+# DOTFULL '.042' and DOTSTRIP '.04' for 40 (g < 1000, 3 digits after '.').
+_P_FULL, _P_LEAD, _P_BLANK, _P_STRIP, _P_NEGLEAD, _P_DOTFULL, _P_DOTSTRIP = range(7)
+_T_BLANK = _P_BLANK * _PAGE
+_T_NAN, _T_INF, _T_NEGINF, _T_MINUS, _T_SPACE = range(7 * _PAGE, 7 * _PAGE + 5)
+_EXP_LO = -50
+_T_EXP = 7 * _PAGE + 5  # + e10 - _EXP_LO:  'e-45' .. 'e+38'
+_TABLE_SIZE = _T_EXP + 100
 
 
-class _Layout:
-    """Line layout: ``per_line`` values per line, joined by one space.
+def _piece(text: bytes) -> int:
+    """Up to 4 bytes, NUL padded, as a little-endian uint32."""
+    return int.from_bytes(text.ljust(4, b"\0"), "little")
 
-    Each value becomes a row of a byte matrix: [indent][body][separator].
-    The indent bytes are kept only on the first value of a line, the
-    separator is ' ' inside a line and ``line_end`` after the last value.
+
+def _build_piece_table() -> np.ndarray:
+    """The static part of the piece table (see the page list above)."""
+    g = np.arange(_PAGE)
+    digits = np.stack([g // 1000, g // 100 % 10, g // 10 % 10, g % 10], axis=1) + 48
+    col = np.arange(4)
+    ndig = 1 + (g >= 10).astype(int) + (g >= 100) + (g >= 1000)
+    nz = digits != 48
+    # trailing zeros of the 4-digit text (4 for 0) and of its last 3 digits
+    tz4 = np.where(nz.any(axis=1), np.argmax(nz[:, ::-1], axis=1), 4)
+    nz3 = nz[:, 1:]
+    tz3 = np.where(nz3.any(axis=1), np.argmax(nz3[:, ::-1], axis=1), 3)
+    full = digits
+    lead = np.where(col >= 4 - ndig[:, None], digits, 0)
+    strip = np.where(col < 4 - tz4[:, None], digits, 0)
+    neglead = np.where(col == 3 - ndig[:, None], 45, lead)
+    neglead[g >= 1000] = 0
+    dot3 = np.concatenate([np.full((_PAGE, 1), 46), digits[:, 1:]], axis=1)
+    dotfull = np.where(g[:, None] < 1000, dot3, 0)
+    dotstrip = np.where(col < 4 - tz3[:, None], dot3, 0)
+    dotstrip[g >= 1000] = 0
+    blank = np.zeros_like(digits)
+    pages = np.stack([full, lead, blank, strip, neglead, dotfull, dotstrip]).astype(np.uint8)
+    pieces = pages.reshape(-1, 4).copy().view("<u4").reshape(-1)
+    special = [b"nan", b"inf", b"-inf", b"-", b" "]
+    special += [b"e%+03d" % e for e in range(_EXP_LO, _EXP_LO + 100)]
+    extra = np.array([_piece(p) for p in special], dtype=np.uint32)
+    return np.concatenate([pieces, extra])
+
+
+_PIECES = _build_piece_table()
+
+
+class _RowLayout:
+    """Line layout of value rows:  [indent][value slots][separator].
+
+    ``per_line`` values per line (<= 0: all on one line), separated by one
+    space; each line starts with ``indent`` and ends with ``line_end``.
+    Blocks of rows start at line starts, so line starts and ends are
+    strided row slices.
+
+    Integers save a slot by ending in a "tail" piece: their last 3 digits
+    and the first separator byte (' ' or line_end[0]); the rest of line_end
+    follows in separator slots.
     """
 
     def __init__(self, total: int, per_line: int, indent: str, line_end: str) -> None:
-        if per_line < 0:
-            raise ValueError("per_line must be >= 0")
+        ind = indent.encode("utf-8")
+        end = line_end.encode("utf-8")
+        if b"\0" in ind or b"\0" in end:
+            raise ValueError("indent and line_end must not contain NUL characters")
+        ind_pieces = [_piece(ind[i : i + 4]) for i in range(0, len(ind), 4)]
+        end_pieces = [_piece(end[i : i + 4]) for i in range(0, len(end), 4)]
+        self.table = np.concatenate([_PIECES, np.array(ind_pieces + end_pieces, dtype=np.uint32)])
+        self.ind_ids = _TABLE_SIZE + np.arange(len(ind_pieces))
+        self.end_ids = _TABLE_SIZE + len(ind_pieces) + np.arange(len(end_pieces))
+        self.n_ind = len(ind_pieces)
+        self.n_sep = max(1, len(end_pieces))
+        # tails: [FULL ' ', LEAD ' ', FULL end0, LEAD end0] x 1000 (see _tail_pieces)
+        self.tail_base = self.table.size
+        self.table = np.concatenate([self.table, _tail_pieces(end[:1])])
+        rest = end[1:]
+        rest_pieces = [_piece(rest[i : i + 4]) for i in range(0, len(rest), 4)]
+        self.rest_ids = self.table.size + np.arange(len(rest_pieces))
+        self.table = np.concatenate([self.table, np.array(rest_pieces, dtype=np.uint32)])
         self.total = total
-        self.per_line = per_line if per_line > 0 else max(total, 1)
-        self.indent = np.frombuffer(indent.encode("utf-8"), dtype=np.uint8)
-        self.line_end = np.frombuffer(line_end.encode("utf-8"), dtype=np.uint8)
-        self.sep_width = max(1, self.line_end.size)
-
-    def rows(self, first: int, count: int, body_width: int):
-        """Allocate rows for values ``first .. first+count-1``.
-
-        Returns (cells, keep, body, body_keep): the body views are for the
-        caller to fill; indent and separator columns are already done.
-        """
-        ni, ns = self.indent.size, self.sep_width
-        width = ni + body_width + ns
-        cells = np.empty((count, width), dtype=np.uint8)
-        keep = np.empty((count, width), dtype=bool)
-        pos = np.arange(first, first + count) % self.per_line
-        line_first = pos == 0
-        line_last = pos == self.per_line - 1
-        if first + count == self.total:
-            line_last[-1] = True
-        if ni:
-            cells[:, :ni] = self.indent
-            keep[:, :ni] = line_first[:, None]
-        sep_cells = cells[:, width - ns :]
-        sep_keep = keep[:, width - ns :]
-        sep_cells[:] = 32
-        sep_keep[:, 0] = True
-        sep_keep[:, 1:] = False
-        if self.line_end.size:
-            sep_cells[line_last, : self.line_end.size] = self.line_end
-            sep_keep[line_last, : self.line_end.size] = True
+        self.single_line = per_line <= 0 or per_line >= total
+        self.per_line = total if self.single_line else per_line
+        if self.single_line:
+            self.block = _FORMAT_BLOCK
         else:
-            sep_keep[line_last, 0] = False
-        body = cells[:, ni : ni + body_width]
-        body_keep = keep[:, ni : ni + body_width]
-        return cells, keep, body, body_keep
+            self.block = max(1, _FORMAT_BLOCK // per_line) * per_line
+        self.scratch = _Scratch()
+
+    def rows(self, first: int, count: int, body_slots: int, tail: bool = False):
+        """Slot index matrix for values first..first+count-1 and its body part.
+
+        Indent and separator slots are filled in; the caller fills the body
+        (with ``tail``, its last slot is a tail piece: see the class doc).
+        Returns (idx, body, line_last) with line_last 1 for rows ending a line.
+        """
+        end_ids = self.rest_ids if tail else self.end_ids
+        n_sep = end_ids.size if tail else self.n_sep
+        ncols = self.n_ind + body_slots + n_sep
+        idx = self.scratch("idx", (count, ncols), np.intp)
+        ind = idx[:, : self.n_ind]
+        sep = idx[:, ncols - n_sep :]
+        line_last = np.zeros(count, dtype=np.int8)
+        ind[:] = _T_BLANK
+        if self.single_line:
+            if first == 0:
+                ind[0] = self.ind_ids
+        else:
+            ind[0 :: self.per_line] = self.ind_ids
+            line_last[self.per_line - 1 :: self.per_line] = 1
+        if first + count == self.total:
+            line_last[-1] = 1
+        if n_sep:
+            sep[:] = _T_BLANK
+            if not tail:
+                sep[:, 0] = _T_SPACE
+            ends = np.flatnonzero(line_last)
+            sep[ends, : end_ids.size] = end_ids
+        return idx, idx[:, self.n_ind : self.n_ind + body_slots], line_last
+
+    def render(self, idx: np.ndarray) -> np.ndarray:
+        """The text of the rows: their pieces without the NUL padding."""
+        cells = np.take(self.table, idx, out=self.scratch("cells", idx.shape, np.uint32), mode="clip")
+        b = cells.view(np.uint8).reshape(-1)
+        keep = np.not_equal(b, 0, out=self.scratch("keep", b.size, bool))
+        return b[keep]
 
 
-def _compact(cells: np.ndarray, keep: np.ndarray) -> bytes:
-    """Concatenate the kept bytes of all rows, in row-major order."""
-    return cells[keep].tobytes()
+def _tail_pieces(sep: bytes) -> np.ndarray:
+    """Pieces of 3 digits + a separator byte: FULL ' ', LEAD ' ', FULL sep, LEAD sep.
 
-
-def _digit_matrix(a: np.ndarray, ndigits: int) -> tuple[np.ndarray, np.ndarray]:
-    """ASCII digits of uint64 ``a`` right-aligned in ``ndigits`` columns.
-
-    Returns (digits (N, ndigits) uint8 view, number of significant digits
-    (at least 1)).  ``ndigits`` must be large enough for max(a) (<= 24).
+    LEAD has no leading zeros ('0' for 0); an empty ``sep`` leaves a NUL.
     """
-    groups = (ndigits + 7) // 8
-    words = np.empty((a.size, groups), dtype=np.uint64)
+    g = np.arange(1000)
+    digits = np.stack([g // 100, g // 10 % 10, g % 10], axis=1) + 48
+    ndig = 1 + (g >= 10).astype(int) + (g >= 100)
+    lead = np.where(np.arange(3) >= 3 - ndig[:, None], digits, 0)
+    out = []
+    for ch in (32, sep[0] if sep else 0):
+        for d in (digits, lead):
+            out.append(np.concatenate([d, np.full((1000, 1), ch)], axis=1))
+    return np.concatenate(out).astype(np.uint8).view("<u4").reshape(-1)
+
+
+def _group_slots(a: np.ndarray, out: np.ndarray, zero_blank: bool = False) -> None:
+    """Slot indices of the digits of ``a`` (no leading zeros; '0' for 0).
+
+    ``out`` has one column per group of 4 digits, most significant first,
+    and must be wide enough for max(a).  With n = the number of non-zero
+    groups above the last one, the group at level L (0 = last) is FULL when
+    n > L, LEAD when n == L and BLANK when n < L.  ``zero_blank`` leaves 0
+    empty instead of '0' (n = -1).
+    """
+    ngroups = out.shape[1]
+    amax = int(a.max())
+    level_count = np.zeros(a.size, dtype=np.int8)
+    if zero_blank:
+        level_count -= a == 0
+    for k in range(1, ngroups):
+        if 10 ** (4 * k) <= amax:
+            level_count += a >= a.dtype.type(10 ** (4 * k))
+    page = np.empty(a.size, dtype=np.intp)
     rest = a
-    for g in range(groups - 1, -1, -1):
-        if g:
-            q = rest // _U64(100000000)
-            words[:, g] = rest - q * _U64(100000000)
+    ten4 = a.dtype.type(_PAGE)
+    for j in range(ngroups - 1, -1, -1):
+        level = ngroups - 1 - j
+        if j:
+            q = rest // ten4
+            g = rest - q * ten4
             rest = q
         else:
-            words[:, 0] = rest
-    lz = np.zeros(a.size, dtype=np.intp)
-    all_zero = np.ones(a.size, dtype=bool)
-    for g in range(groups):
-        digits = _swar_int_to_8digits(words[:, g])
-        words[:, g] = digits
-        z = _leading_zero_bytes(digits)
-        lz += np.where(all_zero, z, 0)
-        all_zero &= z == 8
-    nsig = np.maximum(groups * 8 - lz, 1)
-    words |= _U64(_ASCII_ZEROS)
-    mat = words.view(np.uint8).reshape(a.size, groups * 8)
-    return mat[:, groups * 8 - ndigits :], nsig
+            g = rest
+        # page number = BLANK - [n >= level] - [n > level]
+        np.greater_equal(level_count, level, out=page, casting="unsafe")
+        page += level_count > level
+        page *= -_PAGE
+        page += g.view(np.int64) if g.dtype == np.uint64 else g
+        np.add(page, _T_BLANK, out=out[:, j])
 
 
-def _ndigits_for(max_value: int) -> int:
-    """Number of decimal digits of a non-negative Python int (>= 1)."""
-    return max(1, len(str(max_value)))
-
-
-def _keep_right(keep: np.ndarray, count: np.ndarray) -> None:
-    """keep[i, j] = j >= width - count[i]  (right-aligned run of count[i] columns)."""
-    width = keep.shape[1]
-    np.greater_equal(np.arange(width), (width - count)[:, None], out=keep)
-
-
-def _keep_left(keep: np.ndarray, count: np.ndarray) -> None:
-    """keep[i, j] = j < count[i]  (left-aligned run of count[i] columns)."""
-    np.less(np.arange(keep.shape[1]), count[:, None], out=keep)
+def _ngroups(max_value: int) -> int:
+    """Groups of 4 digits needed for a non-negative int."""
+    return (len(str(max_value)) + 3) // 4
 
 
 # ---------------------------------------------------------------------------
@@ -541,21 +733,29 @@ def _as_int64(values) -> np.ndarray:
     raise TypeError(f"cannot format {arr.dtype} values as integers")
 
 
-def _format_int_block(v: np.ndarray, layout: _Layout, first: int) -> bytes:
-    """Text of one block of int64 values (digits via SWAR, see _digit_matrix)."""
+def _format_int_block(v: np.ndarray, layout: _RowLayout, first: int) -> np.ndarray:
+    """Text of one block of int64 values."""
     neg = v < 0
-    a = v.view(np.uint64).copy()
-    np.negative(a, out=a, where=neg)  # two's complement: exact even for int64 min
-    ndig = _ndigits_for(int(a.max()))
+    flip = -neg.astype(np.int64)  # all ones where negative
+    a = ((v ^ flip) - flip).view(np.uint64)  # |v| (wraps to 2**63 for int64 min)
+    amax = int(a.max())
+    if amax < 1 << 32:
+        a = a.astype(np.uint32)  # cheaper arithmetic
     has_sign = bool(neg.any())
-    digits, nsig = _digit_matrix(a, ndig)
-    cells, keep, body, body_keep = layout.rows(first, v.size, ndig + has_sign)
+    n_upper = _ngroups(amax // 1000) if amax >= 1000 else 0
+    idx, body, line_last = layout.rows(first, v.size, has_sign + n_upper + 1, tail=True)
     if has_sign:
-        body[:, 0] = 45
-        body_keep[:, 0] = neg
-    body[:, int(has_sign) :] = digits
-    _keep_right(body_keep[:, int(has_sign) :], nsig)
-    return _compact(cells, keep)
+        body[:, 0] = _blend(neg, _T_MINUS, _T_BLANK)
+    thousand = a.dtype.type(1000)
+    upper, last3 = np.divmod(a, thousand)
+    if n_upper:
+        _group_slots(upper, body[:, int(has_sign) : -1], zero_blank=True)
+    # tail piece: last 3 digits (LEAD if a < 1000) + ' ' or the line end
+    tail = body[:, -1]
+    np.add(last3.view(np.int64) if last3.dtype == np.uint64 else last3, layout.tail_base, out=tail)
+    tail += (a < thousand) * 1000
+    tail += line_last * np.intp(2000)
+    return layout.render(idx)
 
 
 # ---------------------------------------------------------------------------
@@ -564,6 +764,7 @@ def _format_int_block(v: np.ndarray, layout: _Layout, first: int) -> bytes:
 
 # Decimal exponents of finite non-zero float32 values lie in [-45, 38].
 _F32_E_MIN, _F32_E_MAX = -45, 38
+_Q_LO = _F32_E_MIN - 8  # smallest q = e - P + 1 (P <= 9)
 
 
 def _decimal_exponent(ax: np.ndarray) -> np.ndarray:
@@ -580,15 +781,15 @@ def _decimal_exponent(ax: np.ndarray) -> np.ndarray:
 
 
 def _scale_tables() -> tuple[np.ndarray, ...]:
-    """Factors to evaluate m * 10**q as float64 for q in [-53, 38].
+    """Factors to evaluate m * 10**q as float64, for q in [-53, 38].
 
-    For |q| <= 22 the product is c * 10**q or c / 10**-q: one correctly
-    rounded operation on exact operands, i.e. exactly float(f"{m}e{q}").
-    Outside that range several exact factors are applied (<= 3 roundings).
+    Returns (mul, div, mul2, div2, div3).  For |q| <= 22 the value is
+    m * mul / div with one of them 1: one correctly rounded operation on
+    exact operands, i.e. exactly float(f"{m}e{q}").  Beyond, the extra
+    exact factors are applied too (<= 3 roundings, "inexact").
     """
-    qs = range(_F32_E_MIN - 8, _F32_E_MAX + 1)
-    mul1, mul2, div1, div2, div3 = ([] for _ in range(5))
-    for q in qs:
+    rows = []
+    for q in range(_Q_LO, _F32_E_MAX + 1):
         m1 = m2 = d1 = d2 = d3 = 1.0
         if 0 <= q <= 22:
             m1 = 10.0**q
@@ -600,16 +801,12 @@ def _scale_tables() -> tuple[np.ndarray, ...]:
             d1, d2 = 1e22, 10.0 ** (-q - 22)
         else:
             d1, d2, d3 = 1e22, 1e22, 10.0 ** (-q - 44)
-        mul1.append(m1)
-        mul2.append(m2)
-        div1.append(d1)
-        div2.append(d2)
-        div3.append(d3)
-    return tuple(np.array(t) for t in (mul1, mul2, div1, div2, div3))
+        rows.append((m1, d1, m2, d2, d3))
+    return tuple(np.array(col) for col in zip(*rows))
 
 
 def _inverse_scale_tables() -> tuple[np.ndarray, np.ndarray]:
-    """Factors to evaluate t = x / 10**q for q in [-53, 38].
+    """Factors to evaluate t = x / 10**q, for q in [-53, 38].
 
     For |q| <= 22 it is x * 10**-q or x / 10**q, one correctly rounded
     operation, so an exact tie t = k + 0.5 is computed exactly and rint()
@@ -618,7 +815,7 @@ def _inverse_scale_tables() -> tuple[np.ndarray, np.ndarray]:
     m0 - 1 .. m0 + 1 always contain both integers next to the true t.
     """
     mul, div = [], []
-    for q in range(_F32_E_MIN - 8, _F32_E_MAX + 1):
+    for q in range(_Q_LO, _F32_E_MAX + 1):
         if 0 <= q <= 22:
             mul.append(1.0)
             div.append(10.0**q)
@@ -631,77 +828,100 @@ def _inverse_scale_tables() -> tuple[np.ndarray, np.ndarray]:
     return np.array(mul), np.array(div)
 
 
-_Q_LO = _F32_E_MIN - 8
 _SCALES = _scale_tables()
 _INV_SCALES = _inverse_scale_tables()
 
 
-class _Candidates:
-    """Vectorised test of P-significant-digit decimals for float32 values.
+class _Probe:
+    """Test P-significant-digit decimals for positive finite float32 values.
 
-    For positive float32 ``x`` (held exactly in float64 ``ax``) and a digit
-    count P per element, with q = e - P + 1, the nearest P-digit decimals are
-    round(ax / 10**q) and its neighbours; a decimal m*10**q "round-trips" when
-    float32(float64(m*10**q)) == x, exactly the reader's semantics.
+    With e = floor(log10(x)) and q = e - P + 1 the nearest P-digit decimal is
+    m0 = round(x / 10**q).  A decimal m * 10**q round-trips when
+    float32(float64(m * 10**q)) == x, exactly the reader's semantics
+    (float() then a cast).
+
+    The round-trip set is an interval around x that is symmetric up to
+    2**-53 * x, except when x is a power of two.  So if m0 fails, the other
+    neighbour m0 +- 1 can only pass when x is a power of two or when
+    x / 10**q is within 1e-6 of a half-integer (which also covers the
+    rounding error of that quotient, < 3e-7 for quotients below 10**9 even
+    with the approximate scales used when |q| > 22); only those few elements
+    test m0 - 1 and m0 + 1.
+
     Elements whose scale needs more than one rounding (|q| > 22) are decided
-    with a bracket of +-2**-50 (far above the <= 2**-51 evaluation error);
-    if the bracket straddles a float32 rounding boundary the element is
-    flagged ``unsure`` and resolved by the exact per-element fallback.
+    with a bracket of +-2**-50 (far above the <= 2**-51 evaluation error); if
+    it straddles a float32 rounding boundary they are flagged in ``unsure``
+    for the exact per-element fallback.
     """
 
-    def __init__(self, x32: np.ndarray) -> None:
-        self.x32 = x32
-        self.ax = x32.astype(np.float64)
-        self.e = _decimal_exponent(self.ax)
-        self.unsure = np.zeros(x32.size, dtype=bool)
+    def __init__(self, x: np.ndarray) -> None:
+        self.x = x
+        self.ax = x.astype(np.float64)
+        self.qi_base = _decimal_exponent(self.ax) + (1 - _Q_LO)  # qi = qi_base - P
+        self.pow2 = (x.view(np.uint32) & np.uint32(0x7FFFFF)) == 0
+        # all of q = e - P + 1 (P = 1..9) in the single-rounding range?
+        self.exact = bool(self.qi_base.min() - 9 >= _EXACT_QI_LO and self.qi_base.max() - 1 <= _EXACT_QI_HI)
+        self.unsure = np.zeros(x.size, dtype=bool)
 
-    def _value(self, m: np.ndarray, qi: np.ndarray, inexact: np.ndarray | None) -> np.ndarray:
-        """float64 of m * 10**q (exact rounding where ``inexact`` is False)."""
-        mul1, mul2, div1, div2, div3 = _SCALES
-        v = m * np.take(mul1, qi)
-        v /= np.take(div1, qi)
-        if inexact is not None:
-            sel = np.flatnonzero(inexact)
-            w = v[sel]
-            w *= np.take(mul2, qi[sel])
-            w /= np.take(div2, qi[sel])
-            w /= np.take(div3, qi[sel])
-            v[sel] = w
-        return v
+    def __call__(self, p: np.ndarray, sel: np.ndarray | None = None):
+        """(found, m, qi) for digit counts ``p`` (of the elements ``sel``).
 
-    def _round_trips(self, m: np.ndarray, qi: np.ndarray, inexact: np.ndarray | None) -> np.ndarray:
-        """float32(float64(m * 10**q)) == x, per element."""
-        v = self._value(m, qi, inexact)
-        ok = v.astype(np.float32) == self.x32
-        if inexact is not None:
-            sel = np.flatnonzero(inexact)
-            w = v[sel]
-            lo = (w * (1.0 - 2.0**-50)).astype(np.float32)
-            hi = (w * (1.0 + 2.0**-50)).astype(np.float32)
-            self.unsure[sel] |= lo != hi
-            ok[sel] = lo == self.x32[sel]
-        return ok
-
-    def best(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(found, m, q): a round-tripping P-digit decimal nearest x, if any."""
-        q = self.e - p + 1
-        qi = q - _Q_LO
-        inexact = np.abs(q) > _MAX_EXACT_K
-        if not inexact.any():
+        m is float64, qi = q - _Q_LO.
+        """
+        x, ax, qi = self.x, self.ax, self.qi_base
+        if sel is not None:
+            x, ax, qi = x[sel], ax[sel], qi[sel]
+        qi = qi - p
+        mul, div = np.take(_SCALES[0], qi), np.take(_SCALES[1], qi)
+        if self.exact:  # then x / 10**q = x * div / mul, also one rounding
+            t = ax * div
+            t /= mul
             inexact = None
-        t = self.ax * np.take(_INV_SCALES[0], qi)
-        t /= np.take(_INV_SCALES[1], qi)
-        m0 = np.rint(t)
-        step = np.where(t >= m0, 1.0, -1.0)
-        found = np.zeros(p.size, dtype=bool)
-        m = m0.copy()
-        # Nearest first, then the other bracket, then the far side (only
-        # needed when t's rounding error picked the wrong nearest).
-        for cand in (m0, m0 + step, m0 - step):
-            ok = self._round_trips(cand, qi, inexact) & ~found & (cand > 0)
-            m[ok] = cand[ok]
-            found |= ok
-        return found, m, q
+        else:
+            t = ax * np.take(_INV_SCALES[0], qi)
+            t /= np.take(_INV_SCALES[1], qi)
+            inexact = np.flatnonzero((qi < _EXACT_QI_LO) | (qi > _EXACT_QI_HI))
+        m = np.rint(t)
+        unsure = np.zeros(x.size, dtype=bool)
+        found = _round_trips(m, x, mul, div, qi, inexact, unsure)
+        t -= m
+        retry = np.abs(t, out=t) > 0.5 - 1e-6
+        retry |= self.pow2 if sel is None else self.pow2[sel]
+        retry &= ~found
+        idx = np.flatnonzero(retry)
+        if idx.size:
+            sub_inexact = None if inexact is None else np.flatnonzero(np.isin(idx, inexact))
+            uns = np.zeros(idx.size, dtype=bool)
+            for step in (1.0, -1.0):
+                cand = m[idx] + step
+                ok = _round_trips(cand, x[idx], mul[idx], div[idx], qi[idx], sub_inexact, uns)
+                ok &= ~found[idx]
+                m[idx[ok]] = cand[ok]
+                found[idx[ok]] = True
+            unsure[idx] |= uns
+        if inexact is not None:
+            self.unsure[inexact if sel is None else sel[inexact]] |= unsure[inexact]
+        return found, m, qi
+
+
+def _round_trips(m, x, mul, div, qi, inexact, unsure) -> np.ndarray:
+    """float32(float64(m * 10**q)) == x, per element (see _Probe)."""
+    v = m * mul
+    v /= div
+    ok = v.astype(np.float32) == x
+    if inexact is not None and inexact.size:
+        w = v[inexact] * np.take(_SCALES[2], qi[inexact])
+        w /= np.take(_SCALES[3], qi[inexact])
+        w /= np.take(_SCALES[4], qi[inexact])
+        lo = (w * (1.0 - 2.0**-50)).astype(np.float32)
+        hi = (w * (1.0 + 2.0**-50)).astype(np.float32)
+        unsure[inexact] |= lo != hi
+        ok[inexact] = lo == x[inexact]
+    return ok
+
+
+_EXACT_QI_LO = -_MAX_EXACT_K - _Q_LO
+_EXACT_QI_HI = _MAX_EXACT_K - _Q_LO
 
 
 def _shortest_fallback(x: float) -> tuple[int, int]:
@@ -722,54 +942,92 @@ def _shortest_fallback(x: float) -> tuple[int, int]:
     raise AssertionError(f"no round-trip decimal for {x!r}")  # pragma: no cover
 
 
-def _shortest_digits(x32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _shortest_digits(x32: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Shortest round-trip decimal m * 10**q for positive finite float32 ``x32``.
 
-    Binary search on the digit count P (round-tripping is monotone in P: if a
-    P-digit decimal round-trips, the nearest (P+1)-digit ones on its side are
-    at least as close); P = 9 always works for float32.  Returns uint64 m
-    without trailing zeros and int q.
+    Round-tripping is monotone in the digit count P (if a P-digit decimal
+    round-trips, the nearest (P+1)-digit one on its side is at least as
+    close) and P = 9 always works for float32, so P is searched for.  The
+    first guess is the P whose decimal spacing just fits the float32 gap
+    (a P-digit decimal then surely exists): most values need that P or one
+    less, which two probes over all elements settle; the rest are bisected.
+    Returns uint64 m without trailing zeros, q, and the number of digits of m.
     """
-    with np.errstate(over="ignore"):  # candidates above FLT_MAX become inf
-        return _shortest_digits_impl(x32)
-
-
-def _shortest_digits_impl(x32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    cands = _Candidates(x32)
     size = x32.size
-    lo = np.ones(size, dtype=np.intp)
-    hi = np.full(size, 9, dtype=np.intp)
-    found, m, q = cands.best(hi)
-    best_m, best_q = m, q
-    pending = np.flatnonzero(~found)
-    while True:
-        active = lo < hi
-        if not active.any():
-            break
-        mid = (lo + hi) // 2
-        found, m, q = cands.best(mid)
-        good = found & active
-        hi = np.where(good, mid, hi)
-        lo = np.where(active & ~found, mid + 1, lo)
-        best_m = np.where(good, m, best_m)
-        best_q = np.where(good, q, best_q)
+    probe = _Probe(x32)
+    # float32 gap 2**(E - 150) for biased exponent E (subnormals: E = 1)
+    biased = np.maximum((x32.view(np.uint32) >> np.uint32(23)).astype(np.int16), 1)
+    guess = np.ceil((150 - biased) * np.log10(2.0)).astype(np.int16)
+    guess += probe.qi_base.astype(np.int16) + _Q_LO  # + e + 1
+    np.clip(guess, 2, 9, out=guess)
+    with np.errstate(over="ignore"):  # candidates above FLT_MAX become inf
+        found1, m1, qi1 = probe(guess - 1)
+        p2 = guess - 2 * found1.view(np.int8)
+        np.maximum(p2, 1, out=p2)
+        found2, m2, qi2 = probe(p2)
+        # found1 & ~found2: guess - 1 digits;  ~found1 & found2: guess digits
+        best_m = _blend(found2, m2, m1)
+        best_qi = _blend(found2, qi2, qi1)
+        best_p = _blend(found2, p2, guess - 1).astype(np.intp)  # digits of best_m
+        lo = _blend(found1, 1, guess + 1)
+        hi = _blend(found1, p2, 9)  # p2 = guess - 2 passed too, else guess - 1 is kept
+        hi += found1 & ~found2
+        done = found1 != found2
+        done |= found1 & (guess == 2)  # 1 digit
+        best_m *= found1 | found2  # 0: no candidate
+        rest = np.flatnonzero(~done)
+        if rest.size:
+            _bisect(probe, rest, lo[rest], hi[rest], best_m, best_qi, best_p)
+        need = np.flatnonzero(best_m == 0)  # 9 digits, no candidate kept yet
+        found, m, qi = probe(np.full(need.size, 9), need)
+    best_m[need] = m
+    best_qi[need] = qi
+    best_p[need] = 9
     mi = best_m.astype(np.uint64)
-    qi = best_q.astype(np.intp)
-    redo = np.union1d(pending, np.flatnonzero(cands.unsure))
+    q = best_qi + _Q_LO
+    redo = np.flatnonzero(probe.unsure)
+    if need.size and not found.all():
+        redo = np.union1d(redo, need[~found])
     for i in redo.tolist():
-        mv, qv = _shortest_fallback(float(x32[i]))
-        mi[i], qi[i] = mv, qv
-    _strip_trailing_zeros(mi, qi)
-    return mi, qi
+        mi[i], q[i] = _shortest_fallback(float(x32[i]))
+        best_p[i] = len(str(mi[i]))
+    nd = best_p + (mi >= np.take(_INT_POW10, best_p))  # 10**P has P + 1 digits
+    nd -= _strip_trailing_zeros(mi, q)
+    return mi, q, nd
 
 
-def _strip_trailing_zeros(m: np.ndarray, q: np.ndarray) -> None:
-    """Divide m by 10 while it ends in 0 (in place), adjusting q."""
-    sel = np.flatnonzero(m % _U64(10) == 0)
+def _bisect(probe: "_Probe", idx, lo, hi, best_m, best_qi, best_p) -> None:
+    """Bisect the digit count of elements ``idx`` with the answer in [lo, hi].
+
+    best_m/best_qi/best_p hold a candidate with hi digits (or best_m = 0).
+    """
+    while idx.size:
+        p = lo + hi
+        p >>= 1
+        found, m, qi = probe(p, idx)
+        best_m[idx[found]] = m[found]
+        best_qi[idx[found]] = qi[found]
+        best_p[idx[found]] = p[found]
+        hi = _blend(found, p, hi)
+        lo = _blend(found, lo, p + 1)
+        left = lo < hi
+        idx, lo, hi = idx[left], lo[left], hi[left]
+
+
+def _strip_trailing_zeros(m: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Divide m by 10 while it ends in 0 (in place), adjusting q.
+
+    Returns the number of digits removed per element.
+    """
+    removed = np.zeros(m.size, dtype=np.intp)
+    sel = np.flatnonzero(m.astype(np.uint32) % np.uint32(10) == 0)  # m <= 10**9
+    sel = sel[m[sel] != 0]
     while sel.size:
         m[sel] //= _U64(10)
         q[sel] += 1
+        removed[sel] += 1
         sel = sel[m[sel] % _U64(10) == 0]
+    return removed
 
 
 def _as_float32(values) -> np.ndarray:
@@ -777,85 +1035,108 @@ def _as_float32(values) -> np.ndarray:
     return np.asarray(values).astype(np.float32, copy=False).reshape(-1)
 
 
-def _format_f32_block(x32: np.ndarray, layout: _Layout, first: int) -> bytes:
-    """Text of one block of float32 values.
+def _float_fields(x32: np.ndarray):
+    """Integer part, fraction digits and exponent of each float32 value.
 
-    Every value is described by an integer part I (ni digits, right-aligned),
-    a fraction F (nf digits, left-aligned: F is scaled by 10**(WF - nf)) and
-    an optional exponent; each field is rendered with the SWAR digit writer
-    and unused columns are masked out.
+    Returns (ipart, fpart, nf, e10, sci): the text is ipart, then '.' and
+    fpart as nf digits (with leading zeros) when nf > 0, then 'e' e10 when
+    sci.  Non-finite values and zeros get ipart = 0, nf = 0.
     """
     size = x32.size
-    neg = np.signbit(x32)
-    fin = np.isfinite(x32)
-    reg = fin & (x32 != 0)
+    reg = np.isfinite(x32) & (x32 != 0)
     idx = np.flatnonzero(reg)
     m = np.zeros(size, dtype=np.uint64)
     q = np.zeros(size, dtype=np.intp)
-    if idx.size:
-        m[idx], q[idx] = _shortest_digits(np.abs(x32[idx]))
     nd = np.ones(size, dtype=np.intp)
-    for k in range(1, 10):
-        nd += m >= _INT_POW10[k]
+    if idx.size == size:
+        m, q, nd = _shortest_digits(np.abs(x32))
+    elif idx.size:
+        m[idx], q[idx], nd[idx] = _shortest_digits(np.abs(x32[idx]))
     e10 = nd - 1 + q
-    sci = reg & ((e10 < -4) | (e10 >= 15))
-    pos = ~sci
-    # Digits of m that go before the '.' and leading zeros after it.
-    split = np.where(sci, 1, np.clip(e10 + 1, 0, nd))
-    ni = np.where(sci, 1, np.maximum(e10 + 1, 1))
-    lead0 = np.where(pos, np.maximum(-e10 - 1, 0), 0)
-    low = nd - split
+    sci = (e10 < -4) | (e10 >= 15)
+    sci &= reg
+    # s digits before the '.' (positional), of which m supplies min(s, nd)
+    s = e10 + 1
+    s[sci] = 1
+    low = nd - np.clip(s, 0, nd)  # digits of m after the '.'
     pw_low = np.take(_INT_POW10, low)
     ipart = m // pw_low
     fpart = m - ipart * pw_low
-    ipart *= np.take(_INT_POW10, ni - split) * (split > 0)
-    nf = low + lead0
-    nf[~reg] = 0
-    special = ~fin
-    ni[special] = 3
-    wi = int(ni.max())
-    wf = int(nf.max())
-    fpart *= np.take(_INT_POW10, wf - nf)
-    has_sign = bool(neg[~np.isnan(x32)].any())
+    ipart *= np.take(_INT_POW10, np.maximum(s - nd, 0))  # zero padding
+    nf = low + np.maximum(-s, 0)  # plus zeros between '.' and the digits
+    return ipart, fpart, nf, e10, sci
+
+
+def _fraction_slots(fpart: np.ndarray, nf: np.ndarray, out: np.ndarray) -> None:
+    """Slot indices of '.' + nf fraction digits (nothing when nf == 0).
+
+    The first slot holds '.' and 3 digits, the others 4 digits; the group
+    holding the last digit uses a STRIP page (the last fraction digit is
+    never 0, so this drops exactly the padding), later groups are BLANK.
+    """
+    ngroups = out.shape[1]
+    width = 3 + 4 * (ngroups - 1)
+    f = fpart * np.take(_INT_POW10, width - nf)
+    last = nf // 4 - (nf == 0)  # group of the last digit (-1: none)
+    for j in range(ngroups - 1, -1, -1):
+        if j:
+            q = f // _U64(_PAGE)
+            g = f - q * _U64(_PAGE)
+            f = q
+        else:
+            g = f
+        p_full, p_strip = (_P_DOTFULL, _P_DOTSTRIP) if j == 0 else (_P_FULL, _P_STRIP)
+        page = (last > j) * ((p_full - _P_BLANK) * _PAGE) + (last == j) * ((p_strip - _P_BLANK) * _PAGE)
+        page += _T_BLANK
+        np.add(page, g.view(np.int64), out=out[:, j])
+
+
+def _format_f32_block(x32: np.ndarray, layout: _RowLayout, first: int) -> np.ndarray:
+    """Text of one block of float32 values (see _float_fields for the parts)."""
+    ipart, fpart, nf, e10, sci = _float_fields(x32)
+    nan = np.isnan(x32)
+    special = ~np.isfinite(x32)
+    neg = np.signbit(x32) & ~nan
+    n_int = _ngroups(int(ipart.max()))
+    nf_max = int(nf.max())
+    n_frac = 0 if nf_max == 0 else 1 + max(0, (nf_max - 3 + 3) // 4)
     any_sci = bool(sci.any())
-    width = has_sign + wi + (wf > 0) * (1 + wf) + any_sci * 4
-    cells, keep, body, body_keep = layout.rows(first, size, width)
+    # The '-' goes into the integer piece ('-42') when that has < 4 digits.
+    merge_sign = n_int == 1 and int(ipart[neg].max(initial=0)) < 1000
+    own_sign = bool(neg.any()) and not merge_sign
+    idx, body, _ = layout.rows(first, x32.size, own_sign + n_int + n_frac + any_sci)
     col = 0
-    if has_sign:
-        body[:, 0] = 45
-        body_keep[:, 0] = neg & ~np.isnan(x32)
+    if own_sign:
+        body[:, 0] = _blend(neg, _T_MINUS, _T_BLANK)
         col = 1
-    idig, _ = _digit_matrix(ipart, wi)
-    body[:, col : col + wi] = idig
-    _keep_right(body_keep[:, col : col + wi], ni)
+    ints = body[:, col : col + n_int]
+    _group_slots(ipart, ints)
+    if merge_sign:
+        ints[:, 0] += neg * ((_P_NEGLEAD - _P_LEAD) * _PAGE)
     if special.any():
         sp = np.flatnonzero(special)
-        text = np.where(np.isnan(x32[sp]), 0, 1)
-        letters = np.array([list(b"nan"), list(b"inf")], dtype=np.uint8)
-        body[sp, col + wi - 3 : col + wi] = letters[text]
-    col += wi
-    if wf:
-        body[:, col] = 46
-        body_keep[:, col] = nf > 0
-        fdig, _ = _digit_matrix(fpart, wf)
-        body[:, col + 1 : col + 1 + wf] = fdig
-        _keep_left(body_keep[:, col + 1 : col + 1 + wf], nf)
-        col += 1 + wf
+        ints[sp] = _T_BLANK
+        name = np.where(nan[sp], _T_NAN, np.where(neg[sp] & merge_sign, _T_NEGINF, _T_INF))
+        ints[sp, n_int - 1] = name
+    col += n_int
+    if n_frac:
+        _fraction_slots(fpart, nf, body[:, col : col + n_frac])
+        col += n_frac
     if any_sci:
-        ae = np.abs(e10)
-        body[:, col] = 101
-        body[:, col + 1] = np.where(e10 < 0, 45, 43)
-        body[:, col + 2] = 48 + ae // 10
-        body[:, col + 3] = 48 + ae % 10
-        body_keep[:, col : col + 4] = sci[:, None]
-    return _compact(cells, keep)
+        body[:, col] = _blend(sci, _T_EXP - _EXP_LO + e10, _T_BLANK)
+    return layout.render(idx)
 
 
-def _format_blocks(flat: np.ndarray, layout: _Layout, block_fn) -> str:
-    parts = []
-    for first in range(0, flat.size, _FORMAT_BLOCK):
-        parts.append(block_fn(flat[first : first + _FORMAT_BLOCK], layout, first))
-    return b"".join(parts).decode("utf-8")
+def _format_blocks(flat: np.ndarray, layout: _RowLayout, block_fn) -> str:
+    """Format all values block by block into one growing byte buffer."""
+    out = None
+    for first in range(0, flat.size, layout.block):
+        count = min(layout.block, flat.size - first)
+        text = block_fn(flat[first : first + count], layout, first)
+        if out is None:  # size the buffer from the first block (+5%)
+            out = _GrowingArray(int(text.size * 1.05 * flat.size / count) + 64, np.uint8)
+        out.extend(text)
+    return str(memoryview(out.finish()), "utf-8")
 
 
 def format_numbers(
@@ -871,7 +1152,7 @@ def format_numbers(
     :func:`format_float32`) or ``'int'`` (plain decimal, int64 range).
     Values are laid out row-major, ``per_line`` per line (0: all on one
     line), separated by one space; each line starts with ``indent`` and ends
-    with ``line_end``.  No values give an empty string.
+    with ``line_end`` (neither may contain NUL).  No values give ''.
     """
     if kind == "int":
         flat = _as_int64(values)
@@ -881,9 +1162,11 @@ def format_numbers(
         block_fn = _format_f32_block
     else:
         raise ValueError(f"unknown kind {kind!r} (expected 'f32' or 'int')")
+    if per_line < 0:
+        raise ValueError("per_line must be >= 0")
+    layout = _RowLayout(flat.size, per_line, indent, line_end)
     if flat.size == 0:
         return ""
-    layout = _Layout(flat.size, per_line, indent, line_end)
     return _format_blocks(flat, layout, block_fn)
 
 
@@ -891,11 +1174,12 @@ def format_float32(values) -> list[str]:
     """Shortest round-trip text of each float32 value (flattened, row-major).
 
     The digits are the fewest such that ``np.float32(float(s))`` gives back the
-    identical bit pattern (nearest such digits when several exist).  Style is
-    C's %g without trailing zeros: positional for decimal exponents -4..14
-    ('1', '-32', '0.5', '0.0001', '123456.7'), otherwise scientific with at
-    least two exponent digits ('1e-05', '1e+16', '-3.4028235e+38');
-    '-0' for negative zero, 'nan', 'inf', '-inf'.
+    identical bit pattern (the nearest such digits when several exist, as
+    ``repr(np.float32(x))`` picks them).  Style is C's %g without trailing
+    zeros: positional for decimal exponents -4..14 ('1', '-32', '0.5',
+    '0.0001', '123456.7'), otherwise scientific with at least two exponent
+    digits ('1e-05', '1e+16', '-3.4028235e+38'); '-0' for negative zero,
+    'nan', 'inf', '-inf'.
     """
     flat = _as_float32(values)
     if flat.size == 0:
