@@ -12,8 +12,8 @@ writes the same bytes without parsing them.
 from __future__ import annotations
 
 import argparse
+import gc
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -76,7 +76,8 @@ def run_child(code: str) -> tuple[float, float]:
     return wall, float(proc.stdout.strip().splitlines()[-1])  # the child prints its own peak RSS last
 
 
-PEAK = "import resource,sys; print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss/1024)"
+# VmHWM is the peak resident size of this process image; ru_maxrss would include the parent's size at fork
+PEAK = "print(int(next(l for l in open('/proc/self/status') if l.startswith('VmHWM')).split()[1]) / 1024)"
 
 
 def measure(label: str, code: str, baseline_code: str, size: int, rows: list) -> None:
@@ -106,11 +107,14 @@ def main() -> None:
     print(f"generating files in {folder} ...", flush=True)
     t = time.perf_counter()
     files = {}
-    for name, doc in make_documents(0.1 if args.quick else 1.0).items():
+    docs = make_documents(0.1 if args.quick else 1.0)
+    for name, doc in docs.items():
         for enc, ext in (("binary", "bin"), ("text", "txt")):
             path = folder / f"{name}.{ext}"
             write(doc, path, encoding=enc)
             files[(name, enc)] = path
+    del docs, doc  # keep this process small: the children are measured
+    gc.collect()
     print(f"generated in {time.perf_counter() - t:.1f} s: " +
           ", ".join(f"{p.name} {p.stat().st_size / 1e6:.1f} MB" for p in files.values()), flush=True)
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} cpus\n", flush=True)

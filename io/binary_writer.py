@@ -11,6 +11,8 @@ from __future__ import annotations
 import struct
 from typing import Iterable
 
+import numpy as np
+
 from threedmf.model.catalogue import fourcc
 from threedmf.model.catalogue_data import CATALOGUE, CUSTOM_CODES
 from threedmf.model.document import FLAG_STREAM, Document
@@ -18,8 +20,11 @@ from threedmf.model.findings import WARNING, Finding
 from threedmf.model.layouts import choose_layout
 from threedmf.model.node import Node, Ref, UnknownNode
 
-from .binary_codec import EncodeError, encode_layout, pad4
+from .binary_codec import EncodeError, encode_layout, fixed_size, pad4, record_dtype
 from .refs import RefPlan, plan_references
+
+
+RUN_MIN = 16  # objects in a row before the run encoder is worth its set-up
 
 
 class WriteError(ValueError):
@@ -41,6 +46,7 @@ class BinaryWriter:
         self.offsets: dict[int, int] = {}  # id(node) -> offset of its outermost wrapper
         self.written: set[int] = set()
         self.custom_codes: dict[str, int] = {}
+        self._fixed_cache: dict = {}
 
     def emit(self, data: bytes | bytearray) -> None:
         self.chunks.append(data)
@@ -53,12 +59,15 @@ class BinaryWriter:
         self.emit(header)
         self._declare_custom_types()
         toc_at = self.plan.toc_position
-        for i, node in enumerate(doc.roots):
-            if i == toc_at:
-                self._write_toc(header)
-            self.write_node(node, (str(i),))
-        if toc_at is not None and toc_at >= len(doc.roots):
+        roots = doc.roots
+        if toc_at is not None and toc_at < len(roots):
+            self._write_sequence(roots[:toc_at], (), False)
             self._write_toc(header)
+            self._write_sequence(roots[toc_at:], (), False, first=toc_at)
+        else:
+            self._write_sequence(roots, (), False)
+            if toc_at is not None:
+                self._write_toc(header)
         if doc.trailing:
             self.emit(doc.trailing)
         return self.chunks
@@ -138,6 +147,63 @@ class BinaryWriter:
         else:
             self._write_plain(node, path, ())
 
+    def _write_sequence(self, nodes: list[Node], scope: tuple, members: bool, first: int = 0) -> None:
+        """Top-level objects or group members; long runs of alike plain objects go out in one numpy pass."""
+        i = 0
+        n = len(nodes)
+        while i < n:
+            run = self._run_length(nodes, i)
+            if run >= RUN_MIN and self._write_run(nodes[i:i + run]):
+                i += run
+                continue
+            index = first + i
+            self.write_node(nodes[i], scope + ((f"m{index}",) if members else (str(index),)))
+            i += 1
+
+    def _run_length(self, nodes: list[Node], i: int) -> int:
+        head = nodes[i]
+        if not self._runnable(head) or i + RUN_MIN > len(nodes):
+            return 0
+        t, layout, code = head.type, head.layout, head.code
+        j = i + 1
+        while j < len(nodes):
+            node = nodes[j]
+            if node.type is not t or node.layout != layout or node.code != code or not self._runnable(node):
+                break
+            j += 1
+        return j - i
+
+    def _runnable(self, node: Node) -> bool:
+        """A plain, unshared object of a type whose (full) layout has a fixed size."""
+        return (type(node) is Node and not node.children and not node.boxed and node.members is None
+                and node.raw is None and id(node) not in self.plan.ids and node.type is not None
+                and node.type.layouts and node.layout == node.type.layouts[0].name
+                and not node.type.custom and self._fixed(node.type) is not None)
+
+    def _fixed(self, t):
+        cached = self._fixed_cache.get(t)
+        if cached is None:
+            layout = t.layouts[0]
+            size = fixed_size(layout)
+            cached = self._fixed_cache[t] = (layout, size, record_dtype(layout, self.bo)) if size is not None and layout.when is None \
+                else (None, None, None)
+        return cached[1]
+
+    def _write_run(self, run: list[Node]) -> bool:
+        """Encode a run in one record array; False (nothing written) when some value does not fit."""
+        t = run[0].type
+        layout, size, dtype = self._fixed_cache[t]
+        records = np.empty(len(run), dtype)
+        try:
+            records["_code"] = self._code_of(run[0])
+            records["_size"] = size
+            for f in layout.fields:
+                records[f.name] = np.array([node.fields[f.name] for node in run])
+        except (KeyError, ValueError, TypeError, OverflowError):
+            return False  # the per-object path reports what is wrong
+        self.emit(records.view(np.uint8))
+        return True
+
     def _write_ref(self, ref: Ref, path: tuple) -> None:
         target = ref.target
         if target is None:
@@ -158,8 +224,7 @@ class BinaryWriter:
         for i, child in enumerate(group.children):
             self.write_node(child, path + (f"c{i}",))
         head[:] = self.hdr.pack(fourcc("bgng"), self.pos - begin)
-        for i, member in enumerate(group.members):
-            self.write_node(member, path + (f"m{i}",))
+        self._write_sequence(group.members, path, True)
         if group.closed:
             self._emit_simple(fourcc("endg"), b"")
 

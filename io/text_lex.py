@@ -262,22 +262,30 @@ def token_number(tok: str) -> float:
     raise Mismatch
 
 
+_SPECIAL_LUT = np.ones(256, bool)
+_SPECIAL_LUT[np.frombuffer(b"0123456789eE+-. \t\r\n\f\v,", np.uint8)] = False
+
+
 def _special_tokens(buf: bytes, start: int, end: int):
-    """(start, end) of each whitespace-delimited token in ``buf[start:end]`` that cannot be a number."""
-    pos = start
-    search = SPECIAL_CHAR_RE.search
+    """(start, end) of each whitespace-delimited token in ``buf[start:end]`` that cannot be a number.
+
+    The bytes no number contains are found with one numpy lookup over the
+    span (a regex scan of 70 MB costs half a second); tokens are then grown
+    around the few hits.
+    """
+    hits = np.flatnonzero(_SPECIAL_LUT[np.frombuffer(buf, np.uint8, end - start, start)])
     match_end = TOKEN_END_RE.match
-    while True:
-        m = search(buf, pos, end)
-        if m is None:
-            return
-        p = m.start()
+    last = start
+    for h in hits.tolist():
+        p = start + h
+        if p < last:
+            continue  # inside the token found before
         s = p
         while s > start and buf[s - 1] not in _SEPARATORS:
             s -= 1
         e = match_end(buf, p, end).end()
         yield s, e
-        pos = e
+        last = e
 
 
 def _split_bars(tok: str, pos: int, items: list) -> None:

@@ -94,11 +94,11 @@ class TextReader:
     def leaf_end(self, start: int) -> int:
         """Offset of the ``)`` that closes a leaf object whose data starts at ``start``."""
         text = self.text
-        close = text.find(")", start)
+        data = self.data
+        close = data.find(b")", start)
         if close < 0:
             raise self.fail("end of file inside an object (missing ')')", start)
-        segment = text[start:close]
-        if '"' not in segment and "#" not in segment and "(" not in segment:
+        if data.find(b'"', start, close) < 0 and data.find(b"#", start, close) < 0 and data.find(b"(", start, close) < 0:
             return close
         depth = 0
         for m in LEAF_STOP_RE.finditer(text, start):

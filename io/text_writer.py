@@ -240,10 +240,15 @@ class TextWriter:
             change = np.flatnonzero(lengths[start:] != L)
             stop = start + (int(change[0]) if change.size else n - start)
             k = stop - start
-            block = np.empty((k, 1 + L), np.int64)
-            block[:, 0] = counts[start:stop]
-            block[:, 1:] = flat[off:off + k * L].reshape(k, L)
-            out.append(format_block(block, "int", 1 + int(L), ind))
+            run_counts = counts[start:stop]
+            if L and np.all(run_counts == run_counts[0]):
+                # the same count on every line (all triangles): it goes into the line prefix
+                out.append(format_block(flat[off:off + k * L], "int", int(L), f"{ind}{int(run_counts[0])} "))
+            else:
+                block = np.empty((k, 1 + L), np.int64)
+                block[:, 0] = run_counts
+                block[:, 1:] = flat[off:off + k * L].reshape(k, L)
+                out.append(format_block(block, "int", 1 + int(L), ind))
             off += k * int(L)
             start = stop
         return "".join(out)
