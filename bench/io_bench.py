@@ -25,10 +25,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 TARGETS = {
-    # name: (seconds, peak MB or None), from the C reference parser measured on this machine kind
+    # name: (seconds, peak MB or None), from the C reference parser measured on this machine kind.
+    # Converts are wall time of a fresh process (interpreter start included, as the targets say);
+    # the read target is the read itself, timed inside the process.
     "convert mesh.bin binary->binary": (0.45, 200),
     "convert mesh.txt text->text": (3.0, None),
-    "read triangles.bin": (0.25, None),
+    "read-only triangles.bin": (0.25, None),
 }
 
 
@@ -130,6 +132,24 @@ def main() -> None:
         measure(f"convert {path.name} {enc}->{enc}",
                 f"import sys; from threedmf.editor.cli import main; assert main(['convert', {p!r}, {o!r}, '--{enc}']) == 0",
                 raw_copy.format(p=p, o=o), size, rows)
+    # the read-only time, from the child's own clock (median of three processes)
+    print("\nread-only seconds (inside the process, interpreter start and imports excluded):", flush=True)
+    for (name, enc), path in files.items():
+        p = str(path)
+        times = []
+        for _ in range(3):
+            proc = subprocess.run([sys.executable, "-c",
+                                   f"from threedmf.io import read\nimport time\nt = time.perf_counter()\nread({p!r})\n"
+                                   f"print(time.perf_counter() - t)"], capture_output=True, text=True, cwd=ROOT)
+            times.append(float(proc.stdout.split()[0]))
+        secs = sorted(times)[1]
+        label = f"read-only {path.name}"
+        target = TARGETS.get(label)
+        verdict = ""
+        if target:
+            verdict = f"target <= {target[0]} s: " + ("MET" if secs <= target[0] else "MISSED")
+            rows.append((label, secs, 0, 0, 0, 0, verdict))
+        print(f"  {path.name:<16} {secs:6.3f} s  {path.stat().st_size / 1e6 / secs:7.1f} MB/s  {verdict}", flush=True)
     # the write-only time, from the child's own clock
     print("\nwrite-only seconds (inside the process, after reading):", flush=True)
     for (name, enc), path in files.items():

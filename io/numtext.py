@@ -1127,7 +1127,7 @@ def _format_f32_block(x32: np.ndarray, layout: _RowLayout, first: int) -> np.nda
     return layout.render(idx)
 
 
-def _format_blocks(flat: np.ndarray, layout: _RowLayout, block_fn) -> str:
+def _format_blocks(flat: np.ndarray, layout: _RowLayout, block_fn, as_bytes: bool = False):
     """Format all values block by block into one growing byte buffer."""
     out = None
     for first in range(0, flat.size, layout.block):
@@ -1136,7 +1136,8 @@ def _format_blocks(flat: np.ndarray, layout: _RowLayout, block_fn) -> str:
         if out is None:  # size the buffer from the first block (+5%)
             out = _GrowingArray(int(text.size * 1.05 * flat.size / count) + 64, np.uint8)
         out.extend(text)
-    return str(memoryview(out.finish()), "utf-8")
+    buffer = out.finish()
+    return buffer if as_bytes else str(memoryview(buffer), "utf-8")
 
 
 def format_numbers(
@@ -1145,7 +1146,8 @@ def format_numbers(
     per_line: int,
     indent: str = "",
     line_end: str = "\n",
-) -> str:
+    as_bytes: bool = False,
+):
     """Format a 1-D or 2-D array of numbers as text lines.
 
     ``kind`` is ``'f32'`` (shortest round-trip float32 text, see
@@ -1153,6 +1155,8 @@ def format_numbers(
     Values are laid out row-major, ``per_line`` per line (0: all on one
     line), separated by one space; each line starts with ``indent`` and ends
     with ``line_end`` (neither may contain NUL).  No values give ''.
+    With ``as_bytes`` the text comes back as a uint8 array (ASCII), which a
+    writer can send to a file without decoding and re-encoding it.
     """
     if kind == "int":
         flat = _as_int64(values)
@@ -1166,8 +1170,8 @@ def format_numbers(
         raise ValueError("per_line must be >= 0")
     layout = _RowLayout(flat.size, per_line, indent, line_end)
     if flat.size == 0:
-        return ""
-    return _format_blocks(flat, layout, block_fn)
+        return np.zeros(0, np.uint8) if as_bytes else ""
+    return _format_blocks(flat, layout, block_fn, as_bytes)
 
 
 def format_float32(values) -> list[str]:

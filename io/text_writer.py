@@ -30,15 +30,24 @@ LINE_LIMIT = 72
 VECTOR_MIN = 256  # below this many numbers, per-number Python formatting is cheaper than a numpy pass
 
 
-def format_block(arr: np.ndarray, kind: str, per_line: int, indent: str) -> str:
-    """Numbers laid out ``per_line`` to a line, each line indented and ending in a newline."""
+def is_block(piece) -> bool:
+    """Multi-line pieces: pre-formatted text ending in a newline, or an ASCII byte array from numtext."""
+    return not isinstance(piece, str) or piece.endswith("\n")
+
+
+def format_block(arr: np.ndarray, kind: str, per_line: int, indent: str):
+    """Numbers laid out ``per_line`` to a line, each line indented and ending in a newline.
+
+    Large arrays come back as ASCII bytes (numpy uint8) straight from the
+    vectorised formatter; small ones as str.
+    """
     flat = np.asarray(arr).reshape(-1)
     if flat.size == 0:
         return ""
     big = flat.size >= VECTOR_MIN and _format_numbers is not None
     if kind[0] == "f":
         if kind == "f4" and big:
-            return _format_numbers(flat.astype(np.float32), "f32", per_line, indent, "\n")
+            return _format_numbers(flat.astype(np.float32), "f32", per_line, indent, "\n", as_bytes=True)
         if kind == "f4":
             # numpy's str of a float32 scalar is its shortest round-trip form; iterating the array is cheap
             strs = [t[:-2] if t.endswith(".0") else t for t in map(str, flat.astype(np.float32))]
@@ -46,7 +55,7 @@ def format_block(arr: np.ndarray, kind: str, per_line: int, indent: str) -> str:
             strs = [format_float(v, kind) for v in flat.astype(np.float64).tolist()]
     else:
         if big:
-            return _format_numbers(flat.astype(np.int64), "int", per_line, indent, "\n")
+            return _format_numbers(flat.astype(np.int64), "int", per_line, indent, "\n", as_bytes=True)
         strs = [str(v) for v in flat.astype(np.int64).tolist()]
     lines = [indent + " ".join(strs[i:i + per_line]) + "\n" for i in range(0, len(strs), per_line or len(strs))]
     return "".join(lines)
@@ -160,7 +169,7 @@ class TextWriter:
             raise WriteError(f"{'/'.join(path)}: {t.name}: {exc}") from None
         if t.name == "TriMesh":
             self.last_trimesh = node
-        inline = [p for p in pieces if not p.endswith("\n")]
+        inline = [p for p in pieces if not is_block(p)]
         if len(inline) == len(pieces) and sum(len(p) + 1 for p in pieces) + len(ind) + len(t.name) < LINE_LIMIT:
             body = " ".join(pieces)
             self.out.append(f"{ind}{t.name} ( {body} )\n" if body else f"{ind}{t.name} ( )\n")
@@ -168,7 +177,7 @@ class TextWriter:
         self.out.append(f"{ind}{t.name} (\n")
         line: list[str] = []
         for p in pieces:
-            if p.endswith("\n"):
+            if is_block(p):
                 if line:
                     self.out.append(ind + "\t" + " ".join(line) + "\n")
                     line = []
@@ -197,9 +206,9 @@ class TextWriter:
                 if data:
                     pieces.append(hex_block(data, ind))
             elif kind == "ragged":
-                pieces.append(self.format_ragged(f, v, ind))
+                pieces.extend(self.format_ragged(f, v, ind))
             elif kind == "attrvalues":
-                pieces.append(self.format_attr_values(node, values, v, ind))
+                pieces.extend(self.format_attr_values(node, values, v, ind))
             else:
                 arr = np.asarray(v)
                 n = f.count_of(values)
@@ -207,9 +216,9 @@ class TextWriter:
                 if arr.size != n * per:
                     raise ValueError(f"{f.name} holds {arr.size // max(per, 1)} elements, its count says {n}")
                 pieces.append(format_block(arr, "f4" if kind == "f4" else ("f8" if kind == "f8" else "int"), per, ind))
-        return [p for p in pieces if p != ""]
+        return [p for p in pieces if len(p)]
 
-    def format_ragged(self, f: Field, value, ind: str) -> str:
+    def format_ragged(self, f: Field, value, ind: str) -> list:
         spec = RAGGED[f.ragged]
         elem = PRIMITIVES[spec.element]
         counts = np.asarray(value.counts, np.int64)
@@ -225,11 +234,12 @@ class TextWriter:
                 chunk = vals[off:off + k]
                 off += k
                 if elem.components > 1:
-                    out.append(f"{ind}{c}\n" + format_block(chunk, "f4", elem.components, ind))
+                    out.append(f"{ind}{c}\n")
+                    out.append(format_block(chunk, "f4", elem.components, ind))
                 else:
                     items = " ".join(str(int(x)) for x in chunk.tolist())
                     out.append(f"{ind}{heads} {c} {items}\n".replace("  ", " "))
-            return "".join(out)
+            return out
         # Mesh faces: one record per line, formatted in runs of equal length
         out = []
         start = 0
@@ -251,7 +261,7 @@ class TextWriter:
                 out.append(format_block(block, "int", 1 + int(L), ind))
             off += k * int(L)
             start = stop
-        return "".join(out)
+        return out
 
     def format_attr_values(self, node: Node, values: dict, v, ind: str) -> str:
         try:
@@ -261,11 +271,11 @@ class TextWriter:
         arr = np.asarray(v)
         if arr.size != n * comps:
             raise ValueError(f"AttributeArray holds {arr.size} values, its TriMesh needs {n * comps}")
-        text = format_block(arr, "f4" if vkind == "f4" else "int", max(comps, 1), ind)
+        parts = [format_block(arr, "f4" if vkind == "f4" else "int", max(comps, 1), ind)]
         if values.get("useArrayFlag"):
             use = np.asarray(values.get("useArray", np.ones(n, np.uint8)))
-            text += format_block(use, "int", 16, ind)
-        return text
+            parts.append(format_block(use, "int", 16, ind))
+        return parts
 
     def write_unknown(self, node: UnknownNode, ind: str) -> None:
         if node.raw is not None:
@@ -296,8 +306,20 @@ class TextWriter:
         self.out.extend(lines)
 
 
-def encode_text(doc: Document) -> tuple[list[bytes], list[Finding]]:
+def encode_text(doc: Document) -> tuple[list, list[Finding]]:
+    """The file as byte chunks: runs of small str parts joined and encoded, big number blocks as they are."""
     writer = TextWriter(doc)
-    parts = writer.write()
-    return ["".join(parts).encode("latin-1")], writer.findings
+    chunks: list = []
+    pending: list[str] = []
+    for part in writer.write():
+        if isinstance(part, str):
+            pending.append(part)
+            continue
+        if pending:
+            chunks.append("".join(pending).encode("latin-1"))
+            pending = []
+        chunks.append(part)
+    if pending:
+        chunks.append("".join(pending).encode("latin-1"))
+    return chunks, writer.findings
 
