@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import corpus_files
+from tests.conftest import corpus_files, corpus_root
 from threedmf.io import read, read_bytes, write_bytes
 from threedmf.model import first_difference
 
@@ -19,7 +19,7 @@ MALFORMED = {
     "jorio_Nanosaur__Diloph.3dmf": ("warning", "trailing data"),
 }
 
-pytestmark = pytest.mark.skipif(not FILES, reason="3DMF corpus not found at ../shared/corpus (set THREEDMF_CORPUS)")
+pytestmark = pytest.mark.skipif(not FILES, reason=f"3DMF corpus not found at {corpus_root()} (set THREEDMF_CORPUS)")
 
 
 @pytest.mark.parametrize("path", FILES, ids=IDS)
