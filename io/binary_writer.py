@@ -135,17 +135,15 @@ class BinaryWriter:
             self._write_group(node, path)
             return
         if node.is_container:
-            start = len(self.chunks)
-            head = bytearray(8)
+            head = bytearray(8)  # size back-patched once the children are written
             self.emit(head)
             begin = self.pos
-            self._write_plain(node, path, node.children)
+            self._write_plain(node, path)
             for i, child in enumerate(node.children):
                 self.write_node(child, path + (f"c{i}",))
             head[:] = self.hdr.pack(fourcc("cntr"), self.pos - begin)
-            del start
         else:
-            self._write_plain(node, path, ())
+            self._write_plain(node, path)
 
     def _write_sequence(self, nodes: list[Node], scope: tuple, members: bool, first: int = 0) -> None:
         """Top-level objects or group members; long runs of alike plain objects go out in one numpy pass."""
@@ -220,7 +218,7 @@ class BinaryWriter:
         head = bytearray(8)
         self.emit(head)
         begin = self.pos
-        self._write_plain(group, path, ())
+        self._write_plain(group, path)
         for i, child in enumerate(group.children):
             self.write_node(child, path + (f"c{i}",))
         head[:] = self.hdr.pack(fourcc("bgng"), self.pos - begin)
@@ -231,7 +229,7 @@ class BinaryWriter:
     def _emit_simple(self, code: int, body: bytes) -> None:
         self.emit(self.hdr.pack(code, len(body)) + body)
 
-    def _write_plain(self, node: Node, path: tuple, children) -> None:
+    def _write_plain(self, node: Node, path: tuple) -> None:
         """The object itself (no container): header plus data."""
         if isinstance(node, UnknownNode):
             self._write_unknown(node)
@@ -258,7 +256,7 @@ class BinaryWriter:
         if t.name == "TriMesh":
             self._last_trimesh = node
 
-    _last_trimesh: Node | None = None
+    _last_trimesh: Node | None = None  # AttributeArray sizes come from the TriMesh written last
 
     def _trimesh_for(self, node: Node) -> Node | None:
         return self._last_trimesh if node.type.name == "AttributeArray" else None
@@ -287,10 +285,7 @@ class BinaryWriter:
         entries = plan.toc_entries()
         if not entries or self.doc.is_stream:
             return
-        missing = [node for _, node in entries if id(node) not in self.offsets]
-        if missing:
-            # forward references: the TOC sits before their definitions; patched below
-            pass
+        # offsets are filled in by finish(): a TOC may precede the objects it lists
         entry_type = plan.entry_type
         esize = 16 if entry_type == 1 else 12
         toc_pos = self.pos
