@@ -44,7 +44,25 @@ def build_parser() -> argparse.ArgumentParser:
     enc.add_argument("--text", dest="encoding", action="store_const", const="text")
     enc.add_argument("--binary", dest="encoding", action="store_const", const="binary")
     s.add_argument("--little-endian", action="store_true", help="binary only: write byte-swapped (FMD3) little-endian")
+
+    s = sub.add_parser("render", help="render a file to a PNG image (headless; no X server needed)")
+    s.add_argument("file")
+    s.add_argument("-o", "--output", required=True, metavar="IMAGE.png")
+    s.add_argument("--size", type=_size, default=None, metavar="WxH", help="image size (default: the file's ImageDimensions, else 800x600)")
+    s.add_argument("--view", default="file", choices=["file", "iso", "front", "back", "left", "right", "top", "bottom"],
+                   help="the file's camera (default; falls back to iso when it has none) or a standard view fitted to the scene")
+    s.add_argument("--aa", action="store_true", help="8x multisampling (slower on CPU renderers)")
     return p
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 800x600, got {text!r}") from None
+    if not (0 < w <= 16384 and 0 < h <= 16384):
+        raise argparse.ArgumentTypeError("width and height must be between 1 and 16384")
+    return w, h
 
 
 def _non_negative(text: str) -> int:
@@ -68,7 +86,8 @@ def _version() -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    handler = {"info": cmd_info, "tree": cmd_tree, "validate": cmd_validate, "convert": cmd_convert}[args.command]
+    handler = {"info": cmd_info, "tree": cmd_tree, "validate": cmd_validate, "convert": cmd_convert,
+               "render": cmd_render}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:
@@ -233,6 +252,35 @@ def cmd_convert(args) -> int:
         return EXIT_ERRORS
     for f in notes:
         print(f"3dmf: {dst}: {f.severity}: {f.message}", file=sys.stderr)
+    return EXIT_OK
+
+
+def cmd_render(args) -> int:
+    out = Path(args.output)
+    if out.is_dir() or (str(out.parent) and not out.parent.is_dir()):
+        print(f"3dmf: error: cannot write {out}: {'it is a folder' if out.is_dir() else 'its folder does not exist'}", file=sys.stderr)
+        return EXIT_ERRORS
+    doc = _load(args.file)
+    if doc is None:
+        return EXIT_ERRORS
+    try:
+        from threedmf.widgets.offscreen import render, write_png
+    except ImportError as exc:
+        print(f"3dmf: error: rendering needs VTK and pyvista ({exc})", file=sys.stderr)
+        return EXIT_ERRORS
+    image, scene = render(doc, args.size, args.view, args.aa)
+    tmp = out.with_name(f".{out.name}.tmp.png")
+    try:
+        write_png(image, tmp)
+        if not tmp.exists():
+            raise OSError("the PNG writer produced no file")
+        os.replace(tmp, out)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        print(f"3dmf: error: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_ERRORS
+    for note in scene.notes:
+        print(f"3dmf: {args.file}: note: {note}", file=sys.stderr)
     return EXIT_OK
 
 

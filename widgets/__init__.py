@@ -1,1 +1,1 @@
-"""placeholder"""
+"""Qt and VTK views of the model: VTK scene building (scene_vtk), headless rendering (offscreen)."""

@@ -1,0 +1,401 @@
+"""Scene evaluation: the document traversed as QuickDraw 3D would draw it.
+
+Transforms accumulate in file order; groups push and pop state (unless
+their DisplayGroupState says Inline); attribute sets, styles and shaders met
+in a group apply to the objects after them; a geometry's own attribute set,
+then its face/vertex set lists and TriMesh attribute arrays, override what it
+inherits.  References are drawn at each place they occur, with the instance
+path (``.../r``) so that each instance can be picked on its own.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..node import Node, Ref, UnknownNode
+from .drawitem import CameraItem, DrawItem, LightItem, Material, Scene
+from .tessellate import TESSELLATORS, cap_pieces
+from .transforms import IDENTITY, MATRIX_OF, apply, apply_vectors
+
+INLINE, DO_NOT_DRAW, DO_NOT_PICK = 0x01, 0x02, 0x10
+ORDERED = ["transform", "style", "attribute-set", "shader", "geometry", "group"]
+
+
+@dataclass
+class State:
+    matrix: np.ndarray = field(default_factory=lambda: IDENTITY.copy())
+    attrs: dict = field(default_factory=dict)
+    fill: int = 0
+    backfacing: int = 0
+    interpolation: int = 1
+    orientation: int = 0
+    subdivision: tuple = (2, 20.0, 0)
+    highlight: dict | None = None
+    pick_id: int | None = None
+    pick_parts: int = 0
+    pickable: bool = True
+    shader: Node | None = None
+    illumination: str = "Phong"
+
+    def copy(self) -> "State":
+        return replace(self, matrix=self.matrix.copy(), attrs=dict(self.attrs))
+
+
+def evaluate(doc) -> Scene:
+    scene = Scene()
+    _Evaluator(scene).sequence(doc.roots, (), State(), top=True)
+    return scene
+
+
+class _Evaluator:
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.depth = 0
+
+    # -- traversal -----------------------------------------------------------------------
+    def sequence(self, nodes: list[Node], scope: tuple, state: State, top: bool = False, members: bool = False) -> None:
+        for i, node in enumerate(nodes):
+            path = scope + ((f"m{i}",) if members else (str(i),) if top else (f"c{i}",))
+            self.node(node, path, state)
+
+    def node(self, node: Node, path: tuple, state: State) -> None:
+        if isinstance(node, Ref):
+            if node.target is not None and self.depth < 64:
+                self.depth += 1
+                self.node(node.target, path + ("r",), state)
+                self.depth -= 1
+            return
+        if isinstance(node, UnknownNode) or node.type is None:
+            return
+        cat = node.category
+        name = node.type.name
+        if node.members is not None:
+            self.group(node, path, state)
+        elif cat == "transform":
+            if name == "Reset":
+                state.matrix = IDENTITY.copy()
+            elif name in MATRIX_OF:
+                state.matrix = MATRIX_OF[name](node.fields) @ state.matrix
+        elif cat == "style":
+            self.style(node, state)
+        elif name == "AttributeSet":
+            state.attrs.update(attributes_of(node))
+        elif name == "TextureShader":
+            state.shader = node
+        elif cat == "shader":
+            state.illumination = {"LambertIllumination": "Lambert", "NULLIllumination": "NULL",
+                                  "NondirectionalIllumination": "Nondirectional"}.get(name, "Phong")
+        elif cat == "geometry":
+            self.geometry(node, path, state)
+        elif name == "ViewHints":
+            self.view_hints(node, path, state)
+        elif cat == "light":
+            self.light(node, path, state)
+        elif cat == "camera":
+            self.camera(node, path, state)
+
+    def group(self, group: Node, path: tuple, state: State) -> None:
+        flags = 0
+        for child in group.children:
+            if child.type is not None and child.type.name == "DisplayGroupState":
+                flags = int(child.fields.get("traversal", 0))
+        if flags & DO_NOT_DRAW or group.type.name == "InfoGroup":
+            return
+        inner = state if flags & INLINE else state.copy()
+        if flags & DO_NOT_PICK:
+            inner.pickable = False
+        members = list(enumerate(group.members))
+        if group.type.name == "IOProxyDisplayGroup":
+            members = [(i, m) for i, m in members if not isinstance(m, UnknownNode)][:1]
+        elif group.type.name == "OrderedDisplayGroup":
+            members.sort(key=lambda im: ORDERED.index(im[1].category) if im[1].category in ORDERED else len(ORDERED))
+        self.depth += 1
+        if self.depth < 256:
+            for i, member in members:
+                self.node(member, path + (f"m{i}",), inner)
+        self.depth -= 1
+
+    def style(self, node: Node, state: State) -> None:
+        f = node.fields
+        name = node.type.name
+        if name == "FillStyle":
+            state.fill = int(f["fill"])
+        elif name == "BackfacingStyle":
+            state.backfacing = int(f["backfacing"])
+        elif name == "InterpolationStyle":
+            state.interpolation = int(f["interpolation"])
+        elif name == "OrientationStyle":
+            state.orientation = int(f["orientation"])
+        elif name == "SubdivisionStyle":
+            state.subdivision = (int(f["method"]), f.get("c1", 0), f.get("c2", 0))
+        elif name == "PickIDStyle":
+            state.pick_id = int(f["id"])
+        elif name == "PickPartsStyle":
+            state.pick_parts = int(f["parts"])
+        elif name == "HighlightStyle":
+            state.highlight = {}
+            for child in node.children:
+                target = child.target if isinstance(child, Ref) else child
+                if target is not None and target.type is not None and target.type.name == "AttributeSet":
+                    state.highlight.update(attributes_of(target))
+                elif target is not None and target.category == "attribute":  # sloppy files: attributes directly
+                    state.highlight[target.type.name] = _attribute_value(target)
+
+    # -- geometry ----------------------------------------------------------------------------
+    def geometry(self, node: Node, path: tuple, state: State) -> None:
+        make = TESSELLATORS.get(node.type.name)
+        if make is None or node.raw is not None:
+            self.scene.notes.append(f"{node.type_name} at {'/'.join(path)} is not drawn yet")
+            return
+        attrs = dict(state.attrs)
+        lists: dict[str, Node] = {}
+        caps = 0
+        cap_sets: dict[str, dict] = {}
+        arrays: list[Node] = []
+        for child in node.children:
+            target = child.target if isinstance(child, Ref) else child
+            if target is None or target.type is None:
+                continue
+            tname = target.type.name
+            if tname == "AttributeSet":
+                attrs.update(attributes_of(target))
+            elif tname in ("FaceAttributeSetList", "VertexAttributeSetList", "GeometryAttributeSetList"):
+                lists[tname] = target
+            elif tname == "Caps":
+                caps = int(target.fields["caps"])
+            elif tname in ("TopCapAttributeSet", "BottomCapAttributeSet", "FaceCapAttributeSet", "InteriorCapAttributeSet"):
+                inner = next((c.target if isinstance(c, Ref) else c for c in target.children), None)
+                if inner is not None:
+                    cap_sets[tname[:-len("CapAttributeSet")].lower()] = attributes_of(inner)
+            elif tname == "AttributeArray":
+                arrays.append(target)
+        if state.highlight is not None and attrs.get("HighlightState"):
+            attrs.update(state.highlight)
+        try:
+            pieces = make(node, state.subdivision)
+            if node.type.name in ("Cone", "Cylinder") and caps:
+                pieces += cap_pieces(node, state.subdivision, caps, node.type.name == "Cone")
+        except (ValueError, IndexError, KeyError, TypeError) as exc:
+            self.scene.notes.append(f"{node.type_name} at {'/'.join(path)} could not be tessellated ({exc})")
+            return
+        for piece in pieces:
+            own = dict(attrs)
+            if piece.role != "face" or "face" in cap_sets:
+                own.update(cap_sets.get(piece.role, {}))
+            item = self.item(node, path, piece, own, state)
+            if piece.role == "face":
+                self.apply_part_attributes(item, lists, arrays, own, state.matrix)
+            self.scene.items.append(item)
+
+    def item(self, node: Node, path: tuple, piece, attrs: dict, state: State) -> DrawItem:
+        points = apply(state.matrix, piece.points)
+        normals = None
+        if piece.normals is not None:
+            normals = apply_vectors(state.matrix, piece.normals)
+        shader = attrs.get("TextureShader", state.shader)
+        texture, uv_transform, wrap = _texture_of(shader)
+        return DrawItem(
+            path=path, type_name=node.type.name, kind=piece.kind, points=points, cells=piece.cells,
+            cell_parts=piece.cell_parts, point_parts=piece.point_parts, material=material_of(attrs, state.illumination),
+            normals=normals, uvs=piece.uvs, texture=texture, uv_transform=uv_transform, wrap=wrap,
+            fill=state.fill, backfacing=state.backfacing, interpolation=state.interpolation,
+            highlighted=bool(attrs.get("HighlightState")), pick_id=state.pick_id, pick_parts=state.pick_parts,
+            pickable=state.pickable)
+
+    def apply_part_attributes(self, item: DrawItem, lists: dict, arrays: list, base: dict, matrix: np.ndarray) -> None:
+        """Face/vertex set lists and TriMesh attribute arrays become per-cell and per-point colours."""
+        diffuse = np.asarray(base.get("DiffuseColor", (1.0, 1.0, 1.0)), np.float64)
+        face_list = lists.get("FaceAttributeSetList") or lists.get("GeometryAttributeSetList")
+        if face_list is not None:
+            sets = resolve_set_list(face_list)
+            colors = _colors_for(sets, item.cell_parts, diffuse)
+            if colors is not None:
+                item.cell_colors = colors
+        vertex_list = lists.get("VertexAttributeSetList")
+        if vertex_list is not None:
+            sets = resolve_set_list(vertex_list)
+            colors = _colors_for(sets, item.point_parts, diffuse)
+            if colors is not None:
+                item.point_colors = colors
+            uvs = _uv_for(sets, item.point_parts)
+            if uvs is not None:
+                item.uvs = uvs
+        uv_kind = 0
+        for arr in arrays:
+            f = arr.fields
+            kind, pos = int(f["attributeType"]), int(f["positionOfArray"])
+            values = np.asarray(f["values"], np.float64)
+            if kind == 5 and pos == 0:
+                item.cell_colors = values.reshape(-1, 3)[item.cell_parts]
+            elif kind == 5 and pos == 2:
+                item.point_colors = values.reshape(-1, 3)[np.maximum(item.point_parts, 0)]
+            elif kind == 8 and pos == 0:
+                item.cell_opacity = values.reshape(-1, 3).mean(axis=1)[item.cell_parts]
+            elif kind == 8 and pos == 2:
+                item.point_opacity = values.reshape(-1, 3).mean(axis=1)[np.maximum(item.point_parts, 0)]
+            elif kind == 3 and pos == 2:
+                item.normals = apply_vectors(matrix, values.reshape(-1, 3))[np.maximum(item.point_parts, 0)]
+            elif kind in (1, 2) and pos == 2 and kind >= uv_kind:  # ShadingUV wins over SurfaceUV
+                item.uvs = values.reshape(-1, 2)[np.maximum(item.point_parts, 0)]
+                uv_kind = kind
+
+    # -- view hints, lights, cameras ---------------------------------------------------------------
+    def view_hints(self, node: Node, path: tuple, state: State) -> None:
+        for i, child in enumerate(node.children):
+            target = child.target if isinstance(child, Ref) else child
+            if target is None or target.type is None:
+                continue
+            cpath = path + (f"c{i}",)
+            name = target.type.name
+            if name == "ImageDimensions":
+                self.scene.image_size = (int(target["width"]), int(target["height"]))
+            elif name == "ImageClearColor":
+                c = target["color"]
+                self.scene.clear_color = tuple(c) if len(c) == 4 else (1.0, *c)
+            elif target.category == "light":
+                self.light(target, cpath, state)
+            elif target.type.name == "LightGroup":
+                for j, member in enumerate(target.members or []):
+                    m = member.target if isinstance(member, Ref) else member
+                    if m is not None and m.category == "light":
+                        self.light(m, cpath + (f"m{j}",), state)
+            elif target.category == "camera":
+                self.camera(target, cpath, state)
+
+    def light(self, node: Node, path: tuple, state: State) -> None:
+        f = node.fields
+        data = next((c for c in node.children if c.type is not None and c.type.name == "LightData"), None)
+        on, brightness, color = True, 1.0, (1.0, 1.0, 1.0)
+        if data is not None:
+            on, brightness, color = bool(data["isOn"]), float(data["brightness"]), tuple(data["color"])
+        kind = {"AmbientLight": "ambient", "DirectionalLight": "directional", "PointLight": "point", "SpotLight": "spot"}[node.type.name]
+        item = LightItem(kind, color, brightness, on, path=path)
+        m = state.matrix
+        if "direction" in f:
+            item.direction = tuple((np.asarray(f["direction"], np.float64) @ m[:3, :3]).tolist())
+        if "orientation" in f and node.type.name == "SpotLight":
+            item.direction = tuple((np.asarray(f["orientation"], np.float64) @ m[:3, :3]).tolist())
+        if "location" in f:
+            item.position = tuple(apply(m, np.array([f["location"]]))[0].tolist())
+        if "attenuation" in f:
+            item.attenuation = [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)][min(int(f["attenuation"]), 2)]
+        elif "attenuationC0" in f:
+            item.attenuation = (f["attenuationC0"], f["attenuationC1"], f["attenuationC2"])
+        if node.type.name == "SpotLight":
+            item.hot_angle, item.outer_angle, item.falloff = f["hotAngle"], f["outerAngle"], int(f["fallOff"])
+        self.scene.lights.append(item)
+
+    def camera(self, node: Node, path: tuple, state: State) -> None:
+        f = node.fields
+        cam = CameraItem({"OrthographicCamera": "orthographic", "ViewPlaneCamera": "viewplane"}.get(node.type.name, "perspective"),
+                         path=path)
+        for child in node.children:
+            c = child.target if isinstance(child, Ref) else child
+            if c is None or c.type is None:
+                continue
+            if c.type.name == "CameraPlacement":
+                cam.location, cam.point_of_interest, cam.up = tuple(c["location"]), tuple(c["pointOfInterest"]), tuple(c["upVector"])
+            elif c.type.name == "CameraRange":
+                cam.hither, cam.yon = float(c["hither"]), float(c["yon"])
+        if node.type.name == "ViewAngleAspectCamera":
+            cam.field_of_view, cam.aspect = float(f["fieldOfView"]), float(f["aspectRatioXtoY"]) or 1.0
+        elif node.type.name == "OrthographicCamera":
+            cam.ortho = (f["left"], f["top"], f["right"], f["bottom"])
+        elif node.type.name == "ViewPlaneCamera":
+            d = max(float(f["viewPlane"]), 1e-9)
+            cam.field_of_view = 2 * float(np.arctan2(float(f["halfHeightAtViewPlane"]), d))
+            cam.aspect = float(f["halfWidthAtViewPlane"]) / max(float(f["halfHeightAtViewPlane"]), 1e-9)
+        self.scene.cameras.append(cam)
+
+
+# -- attributes ---------------------------------------------------------------------------------
+
+def _attribute_value(node: Node):
+    f = node.fields
+    return next(iter(f.values())) if len(f) == 1 else tuple(f.values())
+
+
+def attributes_of(attr_set: Node) -> dict:
+    """Attribute type name -> value for the children of an AttributeSet (a TextureShader child is its surface shader)."""
+    out = {}
+    for child in attr_set.children:
+        target = child.target if isinstance(child, Ref) else child
+        if target is None or target.type is None:
+            continue
+        if target.category == "attribute":
+            out[target.type.name] = _attribute_value(target)
+        elif target.type.name == "TextureShader":
+            out["TextureShader"] = target
+    return out
+
+
+def material_of(attrs: dict, illumination: str) -> Material:
+    transparency = attrs.get("TransparencyColor", (1.0, 1.0, 1.0))
+    return Material(
+        diffuse=tuple(attrs.get("DiffuseColor", (1.0, 1.0, 1.0))),
+        specular=tuple(attrs.get("SpecularColor", (0.5, 0.5, 0.5))),
+        specular_control=float(attrs.get("SpecularControl", 4.0)),
+        ambient=float(attrs.get("AmbientCoefficient", 1.0)),
+        emissive=tuple(attrs.get("Quesa:EmissiveColor", (0.0, 0.0, 0.0))),
+        opacity=float(np.mean(transparency)),
+        illumination=illumination,
+    )
+
+
+def resolve_set_list(node: Node) -> dict[int, dict]:
+    """Element index -> attributes, following Include/Exclude packing (§4.6)."""
+    f = node.fields
+    n, packing = int(f["nObjects"]), int(f["packing"])
+    indices = [int(i) for i in np.asarray(f["indices"]).tolist()]
+    sets = []
+    for child in node.children:
+        target = child.target if isinstance(child, Ref) else child
+        sets.append(attributes_of(target) if target is not None and target.type is not None else {})
+    if packing == 0:
+        chosen = indices if indices or len(sets) != n else list(range(n))
+    elif packing == 1:
+        excluded = set(indices)
+        chosen = [i for i in range(n) if i not in excluded]
+    else:
+        return {}
+    return {element: attrs for element, attrs in zip(chosen, sets)}
+
+
+def _colors_for(sets: dict[int, dict], parts: np.ndarray, default: np.ndarray) -> np.ndarray | None:
+    if not any("DiffuseColor" in a for a in sets.values()):
+        return None
+    table_size = max(max(sets, default=0), int(parts.max(initial=0))) + 1
+    table = np.tile(default, (table_size, 1))
+    for element, attrs in sets.items():
+        if "DiffuseColor" in attrs:
+            table[element] = attrs["DiffuseColor"]
+    return table[np.maximum(parts, 0)]
+
+
+def _uv_for(sets: dict[int, dict], parts: np.ndarray) -> np.ndarray | None:
+    key = "ShadingUV" if any("ShadingUV" in a for a in sets.values()) else "SurfaceUV"
+    if not any(key in a for a in sets.values()):
+        return None
+    table = np.zeros((max(max(sets, default=0), int(parts.max(initial=0))) + 1, 2))
+    for element, attrs in sets.items():
+        if key in attrs:
+            table[element] = attrs[key]
+    return table[np.maximum(parts, 0)]
+
+
+def _texture_of(shader: Node | None):
+    if shader is None:
+        return None, None, (0, 0)
+    texture, uv, wrap = None, None, (0, 0)
+    for child in shader.children:
+        target = child.target if isinstance(child, Ref) else child
+        if target is None or target.type is None:
+            continue
+        if target.category == "texture":
+            texture = target
+        elif target.type.name == "ShaderUVTransform":
+            uv = np.asarray(target["matrix"], np.float64).reshape(3, 3)
+        elif target.type.name == "Shader":
+            wrap = (int(target["uBoundary"]), int(target["vBoundary"]))
+    return texture, uv, wrap

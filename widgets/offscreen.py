@@ -1,0 +1,62 @@
+"""Headless rendering of a document to an image, on machines with or without an X server.
+
+Without a DISPLAY, VTK's EGL window is selected before VTK loads (it needs only
+libEGL and Mesa); the variable is never set to an empty string, which would
+make VTK skip EGL and crash (see the CI recipe).
+"""
+from __future__ import annotations
+
+import os
+
+
+DEFAULT_BACKGROUND = (0.45, 0.47, 0.5)
+
+
+def _prepare_vtk() -> None:
+    if not os.environ.get("DISPLAY") and not os.environ.get("VTK_DEFAULT_OPENGL_WINDOW"):
+        os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = "vtkEGLRenderWindow"
+
+
+def render(doc, size: tuple[int, int] | None = None, view: str = "file", antialias: bool = False):
+    """Evaluate and render ``doc``; returns (height, width, 3) uint8 RGB, top row first, and the scene."""
+    _prepare_vtk()
+    import vtk
+
+    from threedmf.model.scene import evaluate
+
+    from .scene_vtk import add_lights, add_scene, numpy_image, set_camera
+
+    scene = evaluate(doc)
+    width, height = size or scene.image_size or (800, 600)
+    renderer = vtk.vtkRenderer()
+    window = vtk.vtkRenderWindow()
+    window.SetOffScreenRendering(1)
+    window.SetMultiSamples(8 if antialias else 0)
+    window.AddRenderer(renderer)
+    window.SetSize(int(width), int(height))
+    # without an ImageClearColor: a mid grey, on which both the default white and black objects show
+    renderer.SetBackground(*(scene.clear_color[1:4] if scene.clear_color is not None else DEFAULT_BACKGROUND))
+    add_scene(renderer, scene)
+    add_lights(renderer, scene)
+    set_camera(renderer, scene, view if scene.cameras or view != "file" else "iso", int(width), int(height))
+    if view != "file" or not scene.cameras:
+        renderer.ResetCameraClippingRange()
+    window.Render()
+    image = numpy_image(window)
+    window.Finalize()
+    return image, scene
+
+
+def write_png(image, path) -> None:
+    import vtk
+    from vtk.util.numpy_support import numpy_to_vtk
+
+    h, w, _ = image.shape
+    data = vtk.vtkImageData()
+    data.SetDimensions(w, h, 1)
+    flat = numpy_to_vtk(image[::-1].reshape(-1, 3).copy(), deep=True)
+    data.GetPointData().SetScalars(flat)
+    writer = vtk.vtkPNGWriter()
+    writer.SetFileName(str(path))
+    writer.SetInputData(data)
+    writer.Write()

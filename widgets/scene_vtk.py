@@ -1,0 +1,229 @@
+"""Draw items to VTK actors, lights and cameras (used by the 3D view and by ``3dmf render``).
+
+Each actor's polydata carries two cell arrays, ``part`` (the 3DMF face, segment
+or vertex index) and ``item`` (the draw item's index), so a picked cell leads
+back to "face 12 of the TriMesh at 3/m5".  Polygons are triangulated by the
+evaluator and drawn with a plain vtkPolyDataMapper, so VTK's cell ids are the
+triangles we made (see the picking pitfalls in the CI recipe).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pyvista as pv
+import vtk
+
+from threedmf.model.scene import DrawItem, Scene
+from threedmf.model.scene.pixels import PixelError, decode_image
+
+
+def item_polydata(item: DrawItem, index: int) -> pv.PolyData:
+    pts = np.ascontiguousarray(item.points, np.float32)
+    if item.kind == "triangles":
+        poly = pv.PolyData.from_regular_faces(pts, np.ascontiguousarray(item.cells, np.int64))
+    elif item.kind == "lines":
+        poly = pv.PolyData(pts, lines=np.hstack([np.full((len(item.cells), 1), 2), item.cells]).ravel())
+    else:
+        poly = pv.PolyData(pts, verts=np.hstack([np.ones((len(item.cells), 1), np.int64), np.asarray(item.cells).reshape(-1, 1)]).ravel())
+    poly.cell_data["part"] = np.asarray(item.cell_parts, np.int32)
+    poly.cell_data["item"] = np.full(len(item.cells), index, np.int32)
+    if item.cell_colors is not None:
+        poly.cell_data["rgb"] = np.clip(item.cell_colors * 255, 0, 255).astype(np.uint8)
+    elif item.point_colors is not None:
+        poly.point_data["rgb"] = np.clip(item.point_colors * 255, 0, 255).astype(np.uint8)
+    if item.normals is not None and len(item.normals) == len(pts):
+        poly.point_data["Normals"] = np.asarray(item.normals, np.float32)
+        poly.GetPointData().SetActiveNormals("Normals")
+    if item.uvs is not None and len(item.uvs) == len(pts):
+        uv = np.asarray(item.uvs, np.float64)
+        if item.uv_transform is not None:
+            uv = np.hstack([uv, np.ones((len(uv), 1))]) @ item.uv_transform
+            uv = uv[:, :2]
+        poly.active_texture_coordinates = np.asarray(uv, np.float32)
+    return poly
+
+
+def item_actor(item: DrawItem, index: int, fill_override: int | None = None) -> vtk.vtkActor:
+    poly = item_polydata(item, index)
+    mapper = vtk.vtkPolyDataMapper()
+    if item.kind == "triangles" and item.normals is None and item.interpolation != 0:
+        # QuickDraw 3D shades with vertex normals averaged over the faces; edges sharper than
+        # 40 degrees stay creased (a Box keeps flat faces, a sphere is smooth). Cell data survive.
+        normals = vtk.vtkPolyDataNormals()
+        normals.SetInputData(poly)
+        normals.SetFeatureAngle(40.0)
+        normals.SplittingOn()
+        normals.ConsistencyOff()
+        normals.AutoOrientNormalsOff()
+        normals.Update()
+        poly = pv.wrap(normals.GetOutput())
+    mapper.SetInputData(poly)
+    if "rgb" in poly.cell_data or "rgb" in poly.point_data:
+        mapper.SetScalarModeToUseCellData() if "rgb" in poly.cell_data else mapper.SetScalarModeToUsePointData()
+        mapper.SelectColorArray("rgb")
+        mapper.SetColorModeToDirectScalars()
+        mapper.ScalarVisibilityOn()
+    else:
+        mapper.ScalarVisibilityOff()
+    actor = vtk.vtkActor()
+    actor.SetMapper(mapper)
+    prop = actor.GetProperty()
+    m = item.material
+    prop.SetColor(*m.diffuse)
+    prop.SetOpacity(m.opacity)
+    if m.illumination == "NULL" or m.illumination == "Nondirectional":
+        prop.LightingOff()
+    else:
+        prop.SetDiffuse(1.0)
+        if m.illumination == "Phong":
+            prop.SetSpecular(min(1.0, float(np.mean(m.specular))))
+            prop.SetSpecularColor(*m.specular)
+            prop.SetSpecularPower(max(1.0, m.specular_control))
+        else:
+            prop.SetSpecular(0.0)
+    fill = item.fill if fill_override is None else fill_override
+    if fill == 1:
+        prop.SetRepresentationToWireframe()
+    elif fill == 2:
+        prop.SetRepresentationToPoints()
+        prop.SetPointSize(3)
+    if item.kind != "triangles":
+        prop.LightingOff()
+        prop.SetLineWidth(1.5)
+        prop.SetPointSize(4)
+    if item.backfacing == 1:
+        prop.BackfaceCullingOn()
+    elif item.backfacing == 3:
+        prop.FrontfaceCullingOn()
+    if item.interpolation == 0:
+        prop.SetInterpolationToFlat()
+    else:
+        prop.SetInterpolationToGouraud()
+    if item.texture is not None and item.uvs is not None:
+        try:
+            image = decode_image(item.texture)
+        except (PixelError, KeyError, ValueError):
+            image = None
+        if image is not None:
+            # 3DMF images run top row first and v = 0 is the image's bottom row; pyvista takes
+            # arrays top row first too, so the rows go in as they are
+            texture = pv.Texture(np.ascontiguousarray(image))
+            texture.repeat = item.wrap[0] == 0
+            texture.interpolate = True
+            actor.SetTexture(texture)
+            prop.SetColor(1.0, 1.0, 1.0)
+    return actor
+
+
+def add_scene(renderer: vtk.vtkRenderer, scene: Scene, fill_override: int | None = None) -> list[vtk.vtkActor]:
+    actors = []
+    ambient = _ambient(scene)
+    for i, item in enumerate(scene.items):
+        if len(item.points) == 0 or len(item.cells) == 0:
+            continue
+        actor = item_actor(item, i, fill_override)
+        if ambient is not None and actor.GetProperty().GetLighting():
+            strength, color = ambient
+            actor.GetProperty().SetAmbient(strength * item.material.ambient)
+            actor.GetProperty().SetAmbientColor(*(np.asarray(color) * np.asarray(item.material.diffuse)))
+        renderer.AddActor(actor)
+        actors.append(actor)
+    return actors
+
+
+def _ambient(scene: Scene):
+    amb = [light for light in scene.lights if light.kind == "ambient" and light.on]
+    if not amb:
+        return None
+    strength = min(1.0, sum(light.intensity for light in amb))
+    color = np.mean([light.color for light in amb], axis=0)
+    return strength, color
+
+
+def add_lights(renderer: vtk.vtkRenderer, scene: Scene) -> bool:
+    """The file's lights; False (and a headlight) when it has none that shine."""
+    added = 0
+    for light in scene.lights:
+        if not light.on or light.kind == "ambient":
+            continue
+        v = vtk.vtkLight()
+        v.SetLightTypeToSceneLight()
+        v.SetColor(*light.color)
+        v.SetIntensity(light.intensity)
+        if light.kind == "directional":
+            d = np.asarray(light.direction or (0, 0, -1), np.float64)
+            v.SetPositional(False)
+            v.SetPosition(*(-d))
+            v.SetFocalPoint(0, 0, 0)
+        else:
+            v.SetPositional(True)
+            v.SetPosition(*light.position)
+            v.SetAttenuationValues(*light.attenuation)
+            if light.kind == "spot":
+                d = np.asarray(light.direction or (0, 0, -1), np.float64)
+                v.SetFocalPoint(*(np.asarray(light.position) + d))
+                v.SetConeAngle(math.degrees(light.outer_angle))
+                v.SetExponent(1.0 if light.falloff == 0 else 2.0)
+            else:
+                v.SetConeAngle(180)
+        renderer.AddLight(v)
+        added += 1
+    if not added and not any(light.kind == "ambient" and light.on for light in scene.lights):
+        renderer.AutomaticLightCreationOn()
+        return False
+    renderer.AutomaticLightCreationOff()
+    return True
+
+
+VIEWS = {
+    "front": ((0, 0, 1), (0, 1, 0)), "back": ((0, 0, -1), (0, 1, 0)), "left": ((-1, 0, 0), (0, 1, 0)),
+    "right": ((1, 0, 0), (0, 1, 0)), "top": ((0, 1, 0), (0, 0, -1)), "bottom": ((0, -1, 0), (0, 0, 1)),
+    "iso": ((1, 1, 1), (0, 1, 0)),
+}
+
+
+def set_camera(renderer: vtk.vtkRenderer, scene: Scene, view: str, width: int, height: int) -> None:
+    cam = renderer.GetActiveCamera()
+    file_cam = scene.cameras[0] if scene.cameras else None
+    if view == "file" and file_cam is not None:
+        cam.SetPosition(*file_cam.location)
+        cam.SetFocalPoint(*file_cam.point_of_interest)
+        cam.SetViewUp(*file_cam.up)
+        if file_cam.kind == "orthographic" and file_cam.ortho is not None:
+            left, top, right, bottom = file_cam.ortho
+            cam.ParallelProjectionOn()
+            cam.SetParallelScale(abs(top - bottom) / 2 or 1.0)
+            cam.SetWindowCenter((left + right) / (right - left or 1), (top + bottom) / (top - bottom or 1))
+        else:
+            cam.ParallelProjectionOff()
+            # as Quesa's frustum: the angle spans the camera's shorter side (vertical when aspect >= 1)
+            fov = math.degrees(file_cam.field_of_view)
+            cam.SetUseHorizontalViewAngle(file_cam.aspect < 1.0)
+            cam.SetViewAngle(min(max(fov, 1.0), 179.0))
+        cam.SetClippingRange(max(file_cam.hither, 1e-4), max(file_cam.yon, file_cam.hither * 2))
+        return
+    direction, up = VIEWS.get(view, VIEWS["iso"])
+    bounds = scene.bounds()
+    center = np.zeros(3) if bounds is None else (bounds[0] + bounds[1]) / 2
+    cam.SetFocalPoint(*center)
+    cam.SetPosition(*(center + np.asarray(direction, np.float64)))
+    cam.SetViewUp(*up)
+    renderer.ResetCamera()
+    renderer.ResetCameraClippingRange()
+
+
+def numpy_image(window: vtk.vtkRenderWindow) -> np.ndarray:
+    """The rendered frame as (height, width, 3) uint8, top row first."""
+    grab = vtk.vtkWindowToImageFilter()
+    grab.SetInput(window)
+    grab.SetInputBufferTypeToRGB()
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    img = grab.GetOutput()
+    w, h, _ = img.GetDimensions()
+    from vtk.util.numpy_support import vtk_to_numpy
+
+    arr = vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)
+    return arr[::-1, :, :3].copy()
+
