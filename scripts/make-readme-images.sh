@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Regenerate the images shown in README.md with `3dmf render` (headless; no X server needed).
+# Usage: bash scripts/make-readme-images.sh   (after scripts/setup-run.sh or setup-test.sh)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+CLI="${VENV:-.venv}/bin/3dmf"
+CORPUS="${THREEDMF_CORPUS:-../shared/corpus}"
+"$CLI" render editor/samples/sample.3dmf -o docs/images/sample.png --size 640x480 --aa
+# Quesa's logo scene (BSD-licensed sample from the Quesa SDK), when the corpus is at hand
+if [ -f "$CORPUS/jwwalker_Quesa__quesa.3dmf" ]; then
+    "$CLI" render "$CORPUS/jwwalker_Quesa__quesa.3dmf" -o docs/images/quesa-logo.png --size 320x320 --aa
+fi
