@@ -452,3 +452,15 @@ def nurb_patch(node: Node, sub) -> list[Piece]:
 
 
 TESSELLATORS.update({"NURBCurve": nurb_curve, "NURBPatch": nurb_patch})
+
+
+def polyhedron(node: Node, sub) -> list[Piece]:
+    """Triangles v0 v1 v2 (the fourth word of each is its edge flags); faces numbered in order."""
+    pts = _f(node.fields["vertices"])
+    tris = np.asarray(node.fields["triangles"], np.int64).reshape(-1, 4)[:, :3]
+    if not len(tris) or (len(pts) and int(tris.max()) >= len(pts)):
+        return []
+    return [Piece("triangles", pts, tris, _ar(len(tris)), _ar(len(pts)))]
+
+
+TESSELLATORS["Polyhedron"] = polyhedron
