@@ -18,7 +18,7 @@ from threedmf.model.scene import DrawItem, Scene
 from threedmf.model.scene.pixels import PixelError, decode_image
 
 
-def item_polydata(item: DrawItem, index: int) -> pv.PolyData:
+def item_polydata(item: DrawItem, index: int, members: list[int] | None = None) -> pv.PolyData:
     pts = np.ascontiguousarray(item.points, np.float32)
     if item.kind == "triangles":
         poly = pv.PolyData.from_regular_faces(pts, np.ascontiguousarray(item.cells, np.int64))
@@ -27,7 +27,10 @@ def item_polydata(item: DrawItem, index: int) -> pv.PolyData:
     else:
         poly = pv.PolyData(pts, verts=np.hstack([np.ones((len(item.cells), 1), np.int64), np.asarray(item.cells).reshape(-1, 1)]).ravel())
     poly.cell_data["part"] = np.asarray(item.cell_parts, np.int32)
-    poly.cell_data["item"] = np.full(len(item.cells), index, np.int32)
+    if members is None:
+        poly.cell_data["item"] = np.full(len(item.cells), index, np.int32)
+    else:  # a merged actor: which item each cell came from
+        poly.cell_data["item"] = np.asarray(_member_of_cells(item, members), np.int32)
     if item.cell_colors is not None:
         poly.cell_data["rgb"] = np.clip(item.cell_colors * 255, 0, 255).astype(np.uint8)
     elif item.point_colors is not None:
@@ -44,8 +47,12 @@ def item_polydata(item: DrawItem, index: int) -> pv.PolyData:
     return poly
 
 
-def item_actor(item: DrawItem, index: int, fill_override: int | None = None) -> vtk.vtkActor:
-    poly = item_polydata(item, index)
+def _member_of_cells(item: DrawItem, members: list[int]) -> np.ndarray:
+    return np.repeat(np.asarray(members), item.member_cells)
+
+
+def item_actor(item: DrawItem, index: int, fill_override: int | None = None, members: list[int] | None = None) -> vtk.vtkActor:
+    poly = item_polydata(item, index, members)
     mapper = vtk.vtkPolyDataMapper()
     if item.kind == "triangles" and item.normals is None and item.interpolation != 0:
         # QuickDraw 3D shades with vertex normals averaged over the faces; edges sharper than
@@ -116,20 +123,65 @@ def item_actor(item: DrawItem, index: int, fill_override: int | None = None) -> 
     return actor
 
 
+MERGE_BELOW = 2000  # items with fewer cells share actors (10k small objects would be 10k actors otherwise)
+
+
 def add_scene(renderer: vtk.vtkRenderer, scene: Scene, fill_override: int | None = None) -> list[vtk.vtkActor]:
+    """Actors for the scene: one per large item; small items that look alike are merged into one actor.
+
+    A merged actor keeps the ``item`` and ``part`` cell arrays, so picking still names each object.
+    """
     actors = []
     ambient = _ambient(scene)
+    groups: dict[tuple, list[int]] = {}
     for i, item in enumerate(scene.items):
         if len(item.points) == 0 or len(item.cells) == 0:
             continue
-        actor = item_actor(item, i, fill_override)
+        if len(item.cells) < MERGE_BELOW and item.texture is None:
+            groups.setdefault(_look(item), []).append(i)
+        else:
+            actors.append(item_actor(item, i, fill_override))
+    for indices in groups.values():
+        if len(indices) == 1:
+            actors.append(item_actor(scene.items[indices[0]], indices[0], fill_override))
+        else:
+            actors.append(item_actor(_merged([scene.items[i] for i in indices]), -1, fill_override, indices))
+    for actor in actors:
         if ambient is not None and actor.GetProperty().GetLighting():
             strength, color = ambient
-            actor.GetProperty().SetAmbient(strength * item.material.ambient)
-            actor.GetProperty().SetAmbientColor(*(np.asarray(color) * np.asarray(item.material.diffuse)))
+            diffuse = np.asarray(actor.GetProperty().GetColor())
+            actor.GetProperty().SetAmbient(strength)
+            actor.GetProperty().SetAmbientColor(*(np.asarray(color) * diffuse))
         renderer.AddActor(actor)
-        actors.append(actor)
     return actors
+
+
+def _look(item: DrawItem) -> tuple:
+    """What must be equal for two items to share an actor."""
+    m = item.material
+    per_point = item.point_colors is not None  # the diffuse colour itself becomes per-cell colour when merged
+    return (item.kind, per_point, m.specular, m.specular_control, m.opacity,
+            m.illumination, item.fill, item.backfacing, item.interpolation, item.normals is not None)
+
+
+def _merged(items: list[DrawItem]) -> DrawItem:
+    first = items[0]
+    offsets = np.cumsum([0] + [len(it.points) for it in items[:-1]])
+    cells = np.concatenate([np.asarray(it.cells) + off for it, off in zip(items, offsets)])
+    merged = DrawItem(path=(), type_name="(merged)", kind=first.kind, points=np.concatenate([it.points for it in items]),
+                      cells=cells, cell_parts=np.concatenate([it.cell_parts for it in items]),
+                      point_parts=np.concatenate([it.point_parts for it in items]), material=first.material,
+                      fill=first.fill, backfacing=first.backfacing, interpolation=first.interpolation)
+    if first.point_colors is not None:
+        merged.point_colors = np.concatenate([it.point_colors for it in items])
+    else:  # each item's own colours, or its diffuse colour on every cell
+        merged.cell_colors = np.concatenate([it.cell_colors if it.cell_colors is not None
+                                             else np.broadcast_to(np.asarray(it.material.diffuse, np.float64), (len(it.cells), 3))
+                                             for it in items])
+    if first.normals is not None:
+        merged.normals = np.concatenate([it.normals for it in items])
+    merged.member_cells = [len(it.cells) for it in items]
+    return merged
 
 
 def _ambient(scene: Scene):

@@ -49,6 +49,7 @@ class DrawItem:
     pick_id: int | None = None
     pick_parts: int = 0
     pickable: bool = True
+    member_cells: list[int] | None = None  # a merged item: how many cells each source item gave
 
     @property
     def n_cells(self) -> int:

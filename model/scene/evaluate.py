@@ -338,7 +338,7 @@ def material_of(attrs: dict, illumination: str) -> Material:
         specular_control=float(attrs.get("SpecularControl", 4.0)),
         ambient=float(attrs.get("AmbientCoefficient", 1.0)),
         emissive=tuple(attrs.get("Quesa:EmissiveColor", (0.0, 0.0, 0.0))),
-        opacity=float(np.mean(transparency)),
+        opacity=(transparency[0] + transparency[1] + transparency[2]) / 3.0,
         illumination=illumination,
     )
 

@@ -237,27 +237,27 @@ def marker(node: Node, sub) -> list[Piece]:
     return [Piece("points", _f([where]), np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1, np.int64))]
 
 
+# corner coefficients (orientation, major, minor) of the four corners of each Box face, in face order
+_BOX_FACES = np.array([
+    [(0, 0, 0), (0, 0, 1), (0, 1, 1), (0, 1, 0)],  # 0 left (orientation = 0)
+    [(1, 0, 0), (1, 1, 0), (1, 1, 1), (1, 0, 1)],  # 1 right
+    [(0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)],  # 2 front (minor = 1)
+    [(0, 0, 0), (0, 1, 0), (1, 1, 0), (1, 0, 0)],  # 3 back
+    [(0, 1, 0), (0, 1, 1), (1, 1, 1), (1, 1, 0)],  # 4 top (major = 1)
+    [(0, 0, 0), (1, 0, 0), (1, 0, 1), (0, 0, 1)],  # 5 bottom
+], np.float64).reshape(24, 3)
+_BOX_QUADS = np.arange(24).reshape(6, 4)
+_BOX_TRIS = np.concatenate([_BOX_QUADS[:, [0, 1, 2]], _BOX_QUADS[:, [0, 2, 3]]]).reshape(2, 6, 3).transpose(1, 0, 2).reshape(12, 3)
+_BOX_PARTS = np.repeat(np.arange(6), 2)
+_BOX_UV = np.tile(np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float64), (6, 1))
+
+
 def box(node: Node, sub) -> list[Piece]:
     """Six quads, faces numbered as Quesa does: 0 left, 1 right, 2 front, 3 back, 4 top, 5 bottom."""
     f = node.fields
-    o = _f(f["origin"])
-    a, b, c = _f(f["orientation"]), _f(f["majorAxis"]), _f(f["minorAxis"])
-    corner = lambda i, j, k: o + i * a + j * b + k * c  # noqa: E731
-    faces = [
-        [corner(0, 0, 0), corner(0, 0, 1), corner(0, 1, 1), corner(0, 1, 0)],  # left  (orientation = 0)
-        [corner(1, 0, 0), corner(1, 1, 0), corner(1, 1, 1), corner(1, 0, 1)],  # right
-        [corner(0, 0, 1), corner(1, 0, 1), corner(1, 1, 1), corner(0, 1, 1)],  # front (minor = 1)
-        [corner(0, 0, 0), corner(0, 1, 0), corner(1, 1, 0), corner(1, 0, 0)],  # back
-        [corner(0, 1, 0), corner(0, 1, 1), corner(1, 1, 1), corner(1, 1, 0)],  # top (major = 1)
-        [corner(0, 0, 0), corner(1, 0, 0), corner(1, 0, 1), corner(0, 0, 1)],  # bottom
-    ]
-    pts = np.array(faces).reshape(-1, 3)
-    quads = np.arange(24).reshape(6, 4)
-    tris = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
-    parts = np.concatenate([np.arange(6), np.arange(6)])
-    order = np.argsort(parts, kind="stable")
-    uv = np.tile(np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float64), (6, 1))
-    return [Piece("triangles", pts, tris[order], parts[order], np.full(24, -1), uvs=uv)]
+    axes = np.array([f["orientation"], f["majorAxis"], f["minorAxis"]], np.float64)
+    pts = _BOX_FACES @ axes + np.asarray(f["origin"], np.float64)
+    return [Piece("triangles", pts, _BOX_TRIS, _BOX_PARTS, np.full(24, -1), uvs=_BOX_UV)]
 
 
 # -- quadrics ----------------------------------------------------------------------------------

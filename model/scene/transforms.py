@@ -82,8 +82,8 @@ def apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Transform (n, 3) points by a row-vector matrix (homogeneous divide when the matrix projects)."""
     p = np.asarray(points, np.float64)
     out = p @ matrix[:3, :3] + matrix[3, :3]
-    w = p @ matrix[:3, 3] + matrix[3, 3]
-    if not np.allclose(w, 1.0):
+    if matrix[0, 3] or matrix[1, 3] or matrix[2, 3] or matrix[3, 3] != 1.0:  # a projective matrix
+        w = p @ matrix[:3, 3] + matrix[3, 3]
         out = out / np.where(w == 0, 1.0, w)[:, None]
     return out
 
