@@ -268,7 +268,11 @@ def cmd_render(args) -> int:
     except ImportError as exc:
         print(f"3dmf: error: rendering needs VTK and pyvista ({exc})", file=sys.stderr)
         return EXIT_ERRORS
-    image, scene = render(doc, args.size, args.view, args.aa)
+    try:
+        image, scene = render(doc, args.size, args.view, args.aa)
+    except Exception as exc:  # a VTK/driver failure must still be one line (and is a bug to report)
+        print(f"3dmf: error: rendering {args.file} failed ({type(exc).__name__}: {exc})", file=sys.stderr)
+        return EXIT_ERRORS
     tmp = out.with_name(f".{out.name}.tmp.png")
     try:
         write_png(image, tmp)

@@ -137,6 +137,9 @@ def add_scene(renderer: vtk.vtkRenderer, scene: Scene, fill_override: int | None
     for i, item in enumerate(scene.items):
         if len(item.points) == 0 or len(item.cells) == 0:
             continue
+        if item.image is not None:
+            renderer.AddViewProp(marker_actor(item))
+            continue
         if len(item.cells) < MERGE_BELOW and item.texture is None:
             groups.setdefault(_look(item), []).append(i)
         else:
@@ -154,6 +157,32 @@ def add_scene(renderer: vtk.vtkRenderer, scene: Scene, fill_override: int | None
             actor.GetProperty().SetAmbientColor(*(np.asarray(color) * diffuse))
         renderer.AddActor(actor)
     return actors
+
+
+def marker_actor(item: DrawItem) -> vtk.vtkActor2D:
+    """A marker's image at its projected point: VTK re-projects the world position every frame."""
+    image = item.image
+    h, w, _ = image.shape
+    data = vtk.vtkImageData()
+    data.SetDimensions(w, h, 1)
+    from vtk.util.numpy_support import numpy_to_vtk
+
+    data.GetPointData().SetScalars(numpy_to_vtk(np.ascontiguousarray(image[::-1]).reshape(-1, 4), deep=True))
+    mapper = vtk.vtkImageMapper()
+    mapper.SetInputData(data)
+    mapper.SetColorWindow(255)
+    mapper.SetColorLevel(127.5)
+    actor = vtk.vtkActor2D()
+    actor.SetMapper(mapper)
+    anchor = vtk.vtkCoordinate()
+    anchor.SetCoordinateSystemToWorld()
+    anchor.SetValue(*item.points[0])
+    position = actor.GetPositionCoordinate()
+    position.SetCoordinateSystemToDisplay()
+    position.SetReferenceCoordinate(anchor)
+    dx, dy = item.image_offset  # to the upper-left corner, y growing downwards; VTK places the lower-left corner
+    position.SetValue(dx, -dy - h)
+    return actor
 
 
 def _look(item: DrawItem) -> tuple:

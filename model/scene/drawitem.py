@@ -50,6 +50,8 @@ class DrawItem:
     pick_parts: int = 0
     pickable: bool = True
     member_cells: list[int] | None = None  # a merged item: how many cells each source item gave
+    image: np.ndarray | None = None  # markers: RGBA (top row first) drawn at the projected point
+    image_offset: tuple[int, int] = (0, 0)  # pixels from the projected point to the image's upper-left corner
 
     @property
     def n_cells(self) -> int:

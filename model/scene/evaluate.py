@@ -15,6 +15,7 @@ import numpy as np
 
 from ..node import Node, Ref, UnknownNode
 from .drawitem import CameraItem, DrawItem, LightItem, Material, Scene
+from .pixels import PixelError, decode_bitmap, decode_image
 from .tessellate import TESSELLATORS, cap_pieces
 from .transforms import IDENTITY, MATRIX_OF, apply, apply_vectors
 
@@ -186,7 +187,17 @@ class _Evaluator:
             item = self.item(node, path, piece, own, state)
             if piece.role == "face":
                 self.apply_part_attributes(item, lists, arrays, own, state.matrix)
+            if node.type.name in ("Marker", "PixmapMarker"):
+                self.marker_image(node, item, path)
             self.scene.items.append(item)
+
+    def marker_image(self, node: Node, item: DrawItem, path: tuple) -> None:
+        try:
+            item.image = decode_bitmap(node, item.material.diffuse) if node.type.name == "Marker" else decode_image(node)
+        except (PixelError, KeyError, ValueError) as exc:
+            self.scene.notes.append(f"{node.type_name} at {'/'.join(path)}: image not shown ({exc})")
+            return
+        item.image_offset = (int(node.fields.get("xOffset", 0)), int(node.fields.get("yOffset", 0)))
 
     def item(self, node: Node, path: tuple, piece, attrs: dict, state: State) -> DrawItem:
         points = apply(state.matrix, piece.points)
@@ -195,8 +206,15 @@ class _Evaluator:
             normals = apply_vectors(state.matrix, piece.normals)
         shader = attrs.get("TextureShader", state.shader)
         texture, uv_transform, wrap = _texture_of(shader)
+        if shader is not None and texture is None:
+            self.scene.notes.append(f"{node.type_name} at {'/'.join(path)}: its texture cannot be shown "
+                                    "(compressed, mipmapped or unreadable); drawn untextured")
+        cells = piece.cells
+        mirrored = np.linalg.det(state.matrix[:3, :3]) < 0
+        if piece.kind == "triangles" and (state.orientation == 1) != bool(mirrored):
+            cells = cells[:, ::-1]  # Clockwise front faces (or a mirroring transform): keep the spec's front side
         return DrawItem(
-            path=path, type_name=node.type.name, kind=piece.kind, points=points, cells=piece.cells,
+            path=path, type_name=node.type.name, kind=piece.kind, points=points, cells=cells,
             cell_parts=piece.cell_parts, point_parts=piece.point_parts, material=material_of(attrs, state.illumination),
             normals=normals, uvs=piece.uvs, texture=texture, uv_transform=uv_transform, wrap=wrap,
             fill=state.fill, backfacing=state.backfacing, interpolation=state.interpolation,

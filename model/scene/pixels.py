@@ -60,3 +60,19 @@ def decode_image(node: Node) -> np.ndarray:
 def _expand(channel: np.ndarray, bits: int) -> np.ndarray:
     top = (1 << bits) - 1
     return ((channel.astype(np.uint32) * 255 + top // 2) // top).astype(np.uint8)
+
+
+def decode_bitmap(node: Node, color: tuple[float, float, float]) -> np.ndarray:
+    """(height, width, 4) RGBA of a Marker's 1-bit image: set bits in ``color``, the rest transparent."""
+    f = node.fields
+    width, height, row_bytes = int(f["width"]), int(f["height"]), int(f["rowBytes"])
+    data = np.asarray(f["image"], np.uint8)
+    if width == 0 or height == 0 or row_bytes * 8 < width or len(data) < row_bytes * height:
+        raise PixelError(f"bitmap of {len(data)} bytes does not hold {width}x{height} bits (rowBytes {row_bytes})")
+    rows = data[:row_bytes * height].reshape(height, row_bytes)
+    little = int(f.get("bitOrder", 0)) == 1  # LittleEndian: the least significant bit is the leftmost pixel
+    bits = np.unpackbits(rows, axis=1, bitorder="little" if little else "big")[:, :width].astype(bool)
+    out = np.zeros((height, width, 4), np.uint8)
+    out[bits, :3] = np.clip(np.asarray(color) * 255, 0, 255).astype(np.uint8)
+    out[bits, 3] = 255
+    return out

@@ -140,3 +140,23 @@ def test_render_command_writes_a_png(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "threedmf.editor.cli", "render", "x.3dmf", "-o", str(out), "--size", "big"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_pixmap_marker_image_sits_at_the_projected_point():
+    red = "0x" + "FF0000" * 4
+    body = f"PixmapMarker ( 0 0 0  -2 -2  4 4 12 24 RGB24 BigEndian BigEndian {red} {red} {red} {red} )"
+    img, sc = render(scene(body))
+    assert sc.items[0].image is not None
+    # upper-left corner 2 px left of and 2 px above the projected centre (32, 32): covers 30..33
+    assert px(img, 31, 31) == (255, 0, 0) and px(img, 33, 33) == (255, 0, 0)
+    assert px(img, 36, 32) == (0, 0, 255) and px(img, 28, 32) == (0, 0, 255)
+
+
+def test_bitmap_marker_draws_set_bits_in_the_diffuse_colour():
+    body = ("Container ( Marker ( 0 0 0  0 0  8 2 1 BigEndian 0xFF81 ) "
+            "Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) ) )")
+    img, sc = render(scene(body))
+    assert sc.items[0].image.shape == (2, 8, 4)
+    row0 = [px(img, 32 + i, 32) for i in range(8)]
+    assert all(is_red(p) for p in row0), row0
+    assert is_red(px(img, 32, 33)) and px(img, 34, 33) == (0, 0, 255), "row 1 = 0x81: only the end bits"
