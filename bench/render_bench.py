@@ -91,7 +91,8 @@ def bench_trimesh(path: Path) -> None:
 
     from threedmf.io import read
     from threedmf.model.scene import evaluate
-    from threedmf.widgets.scene_vtk import add_lights, add_scene, set_camera
+    from threedmf.widgets.scene_builder import SceneBuilder
+    from threedmf.widgets.scene_vtk import set_camera
 
     t0 = time.perf_counter()
     doc = read(path)
@@ -99,8 +100,7 @@ def bench_trimesh(path: Path) -> None:
     scene = evaluate(doc)
     t2 = time.perf_counter()
     renderer, win = window()
-    add_scene(renderer, scene)
-    add_lights(renderer, scene)
+    SceneBuilder(renderer).build_scene(scene)
     set_camera(renderer, scene, "iso", 1280, 800)
     t3 = time.perf_counter()
     win.Render()
@@ -134,7 +134,7 @@ def bench_trimesh(path: Path) -> None:
 def bench_many(path: Path) -> None:
     from threedmf.io import read
     from threedmf.model.scene import evaluate
-    from threedmf.widgets.scene_vtk import add_scene
+    from threedmf.widgets.scene_builder import SceneBuilder
 
     doc = read(path)
     n = len(doc.roots)
@@ -142,7 +142,9 @@ def bench_many(path: Path) -> None:
     scene = evaluate(doc)
     t1 = time.perf_counter()
     renderer, win = window()
-    actors = add_scene(renderer, scene)
+    builder = SceneBuilder(renderer)
+    builder.build_scene(scene)
+    actors = builder.built
     t2 = time.perf_counter()
     renderer.ResetCamera()
     win.Render()

@@ -24,7 +24,8 @@ def render(doc, size: tuple[int, int] | None = None, view: str = "file", antiali
 
     from threedmf.model.scene import evaluate
 
-    from .scene_vtk import add_lights, add_scene, numpy_image, set_camera
+    from .scene_builder import SceneBuilder
+    from .scene_vtk import numpy_image, set_camera
 
     scene = evaluate(doc)
     width, height = size or scene.image_size or (800, 600)
@@ -36,8 +37,7 @@ def render(doc, size: tuple[int, int] | None = None, view: str = "file", antiali
     window.SetSize(int(width), int(height))
     # without an ImageClearColor: a mid grey, on which both the default white and black objects show
     renderer.SetBackground(*(scene.clear_color[1:4] if scene.clear_color is not None else DEFAULT_BACKGROUND))
-    add_scene(renderer, scene)
-    add_lights(renderer, scene)
+    SceneBuilder(renderer).build_scene(scene)
     set_camera(renderer, scene, view if scene.cameras or view != "file" else "iso", int(width), int(height))
     if view != "file" or not scene.cameras:
         renderer.ResetCameraClippingRange()

@@ -126,39 +126,6 @@ def item_actor(item: DrawItem, index: int, fill_override: int | None = None, mem
 MERGE_BELOW = 2000  # items with fewer cells share actors (10k small objects would be 10k actors otherwise)
 
 
-def add_scene(renderer: vtk.vtkRenderer, scene: Scene, fill_override: int | None = None) -> list[vtk.vtkActor]:
-    """Actors for the scene: one per large item; small items that look alike are merged into one actor.
-
-    A merged actor keeps the ``item`` and ``part`` cell arrays, so picking still names each object.
-    """
-    actors = []
-    ambient = _ambient(scene)
-    groups: dict[tuple, list[int]] = {}
-    for i, item in enumerate(scene.items):
-        if len(item.points) == 0 or len(item.cells) == 0:
-            continue
-        if item.image is not None:
-            renderer.AddViewProp(marker_actor(item))
-            continue
-        if len(item.cells) < MERGE_BELOW and item.texture is None:
-            groups.setdefault(_look(item), []).append(i)
-        else:
-            actors.append(item_actor(item, i, fill_override))
-    for indices in groups.values():
-        if len(indices) == 1:
-            actors.append(item_actor(scene.items[indices[0]], indices[0], fill_override))
-        else:
-            actors.append(item_actor(_merged([scene.items[i] for i in indices]), -1, fill_override, indices))
-    for actor in actors:
-        if ambient is not None and actor.GetProperty().GetLighting():
-            strength, color = ambient
-            diffuse = np.asarray(actor.GetProperty().GetColor())
-            actor.GetProperty().SetAmbient(strength)
-            actor.GetProperty().SetAmbientColor(*(np.asarray(color) * diffuse))
-        renderer.AddActor(actor)
-    return actors
-
-
 def marker_actor(item: DrawItem) -> vtk.vtkActor2D:
     """A marker's image at its projected point: VTK re-projects the world position every frame."""
     image = item.image
@@ -185,7 +152,7 @@ def marker_actor(item: DrawItem) -> vtk.vtkActor2D:
     return actor
 
 
-def _look(item: DrawItem) -> tuple:
+def look_of(item: DrawItem) -> tuple:
     """What must be equal for two items to share an actor."""
     m = item.material
     per_point = item.point_colors is not None  # the diffuse colour itself becomes per-cell colour when merged
@@ -193,7 +160,7 @@ def _look(item: DrawItem) -> tuple:
             m.illumination, item.fill, item.backfacing, item.interpolation, item.normals is not None)
 
 
-def _merged(items: list[DrawItem]) -> DrawItem:
+def merge_items(items: list[DrawItem]) -> DrawItem:
     first = items[0]
     offsets = np.cumsum([0] + [len(it.points) for it in items[:-1]])
     cells = np.concatenate([np.asarray(it.cells) + off for it, off in zip(items, offsets)])
@@ -213,7 +180,18 @@ def _merged(items: list[DrawItem]) -> DrawItem:
     return merged
 
 
-def _ambient(scene: Scene):
+def apply_ambient(actor: vtk.vtkProp, scene: Scene) -> None:
+    """QuickDraw 3D ambient lights as the actor's ambient term (VTK has no ambient light object)."""
+    ambient = ambient_of(scene)
+    if ambient is None or not isinstance(actor, vtk.vtkActor) or not actor.GetProperty().GetLighting():
+        return
+    strength, color = ambient
+    diffuse = np.asarray(actor.GetProperty().GetColor())
+    actor.GetProperty().SetAmbient(strength)
+    actor.GetProperty().SetAmbientColor(*(np.asarray(color) * diffuse))
+
+
+def ambient_of(scene: Scene):
     amb = [light for light in scene.lights if light.kind == "ambient" and light.on]
     if not amb:
         return None
