@@ -92,7 +92,7 @@ class SceneBuilder:
             actor = marker_actor(item) if item.image is not None else item_actor(item, i, self.fill_override)
         else:
             actor = item_actor(merge_items([it for _, it in group]), -1, self.fill_override, [i for i, _ in group])
-        apply_ambient(actor, self.scene)
+        apply_ambient(actor, self.scene, group[0][1].material.ambient)
         self.renderer.AddViewProp(actor)
         built = _Built(actor, tuple(item.path for _, item in group), [item for _, item in group])
         if register:

@@ -89,6 +89,9 @@ def item_actor(item: DrawItem, index: int, fill_override: int | None = None, mem
             prop.SetSpecularPower(max(1.0, m.specular_control))
         else:
             prop.SetSpecular(0.0)
+    if any(m.emissive):  # emission: a self-lit ambient term in the emissive colour (VTK has no emissive term)
+        prop.SetAmbient(1.0)
+        prop.SetAmbientColor(*m.emissive)
     fill = item.fill if fill_override is None else fill_override
     if fill == 1:
         prop.SetRepresentationToWireframe()
@@ -156,7 +159,7 @@ def look_of(item: DrawItem) -> tuple:
     """What must be equal for two items to share an actor."""
     m = item.material
     per_point = item.point_colors is not None  # the diffuse colour itself becomes per-cell colour when merged
-    return (item.kind, per_point, m.specular, m.specular_control, m.opacity,
+    return (item.kind, per_point, m.specular, m.specular_control, m.opacity, m.ambient, m.emissive,
             m.illumination, item.fill, item.backfacing, item.interpolation, item.normals is not None)
 
 
@@ -180,14 +183,15 @@ def merge_items(items: list[DrawItem]) -> DrawItem:
     return merged
 
 
-def apply_ambient(actor: vtk.vtkProp, scene: Scene) -> None:
+def apply_ambient(actor: vtk.vtkProp, scene: Scene, coefficient: float = 1.0) -> None:
     """QuickDraw 3D ambient lights as the actor's ambient term (VTK has no ambient light object)."""
     ambient = ambient_of(scene)
-    if ambient is None or not isinstance(actor, vtk.vtkActor) or not actor.GetProperty().GetLighting():
+    if ambient is None or not isinstance(actor, vtk.vtkActor) or not actor.GetProperty().GetLighting() \
+            or actor.GetProperty().GetAmbient() > 0:  # emissive actors keep their own ambient term
         return
     strength, color = ambient
     diffuse = np.asarray(actor.GetProperty().GetColor())
-    actor.GetProperty().SetAmbient(strength)
+    actor.GetProperty().SetAmbient(strength * coefficient)
     actor.GetProperty().SetAmbientColor(*(np.asarray(color) * diffuse))
 
 

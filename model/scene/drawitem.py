@@ -46,6 +46,8 @@ class DrawItem:
     backfacing: int = 0
     interpolation: int = 1
     highlighted: bool = False
+    cast_shadows: bool = True
+    receive_shadows: bool = True
     pick_id: int | None = None
     pick_parts: int = 0
     pickable: bool = True

@@ -36,6 +36,8 @@ class State:
     pick_id: int | None = None
     pick_parts: int = 0
     pickable: bool = True
+    cast_shadows: bool = True
+    receive_shadows: bool = True
     shader: Node | None = None
     illumination: str = "Phong"
 
@@ -132,6 +134,10 @@ class _Evaluator:
             state.subdivision = (int(f["method"]), f.get("c1", 0), f.get("c2", 0))
         elif name == "PickIDStyle":
             state.pick_id = int(f["id"])
+        elif name == "CastShadowsStyle":
+            state.cast_shadows = bool(f["castShadows"])
+        elif name == "ReceiveShadowsStyle":
+            state.receive_shadows = bool(f["receiveShadows"])
         elif name == "PickPartsStyle":
             state.pick_parts = int(f["parts"])
         elif name == "HighlightStyle":
@@ -219,7 +225,7 @@ class _Evaluator:
             normals=normals, uvs=piece.uvs, texture=texture, uv_transform=uv_transform, wrap=wrap,
             fill=state.fill, backfacing=state.backfacing, interpolation=state.interpolation,
             highlighted=bool(attrs.get("HighlightState")), pick_id=state.pick_id, pick_parts=state.pick_parts,
-            pickable=state.pickable)
+            pickable=state.pickable, cast_shadows=state.cast_shadows, receive_shadows=state.receive_shadows)
 
     def apply_part_attributes(self, item: DrawItem, lists: dict, arrays: list, base: dict, matrix: np.ndarray) -> None:
         """Face/vertex set lists and TriMesh attribute arrays become per-cell and per-point colours."""

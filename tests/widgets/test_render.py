@@ -59,6 +59,8 @@ def test_red_box_seen_by_an_orthographic_camera():
     "Cone ( 0 1 0  1 0 0  0 0 1  0 -0.5 0  0 1 0 1 )",
     "Cylinder ( 0 1 0  1 0 0  0 0 1  0 -0.5 0  0 1 0 1 )",
     "NURBPatch ( 2 2 2 2  -1 -1 0 1  1 -1 0 1  -1 1 0 1  1 1 0 1  0 0 1 1  0 0 1 1 )",
+    "Polyhedron ( 4 0 2  -1 -1 0 1 -1 0 1 1 0 -1 1 0  0 1 2 0  0 2 3 0 )",
+    "GeneralPolygon ( 2  4  -1 -1 0  1 -1 0  1 1 0  -1 1 0  4  0.5 0.5 0  0.9 0.5 0  0.9 0.9 0  0.5 0.9 0 )",
 ])
 def test_every_surface_type_draws_red_at_the_centre(geometry: str):
     img, sc = render(scene(f"Container ( {geometry} Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) ) )"))
@@ -69,6 +71,7 @@ def test_every_surface_type_draws_red_at_the_centre(geometry: str):
 
 
 @pytest.mark.parametrize("geometry", ["Line ( -1 0 0  1 0 0 )", "PolyLine ( 3  -1 0 0  0 0 0  1 0 0 )",
+                                      "NURBCurve ( 2 2  -1 0 0 1  1 0 0 1  0 0 1 1 )",
                                       "Ellipse ( 1 0 0  0 1 0  0 0 0  0 1 )", "Point ( 0 0 0 )"])
 def test_lines_and_points_are_drawn(geometry: str):
     img, _ = render(scene(f"Container ( {geometry} Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) ) )"))
@@ -160,3 +163,18 @@ def test_bitmap_marker_draws_set_bits_in_the_diffuse_colour():
     row0 = [px(img, 32 + i, 32) for i in range(8)]
     assert all(is_red(p) for p in row0), row0
     assert is_red(px(img, 32, 33)) and px(img, 34, 33) == (0, 0, 255), "row 1 = 0x81: only the end bits"
+
+
+def test_general_polygon_hole_shows_the_background():
+    body = ("Container ( GeneralPolygon ( 2  4  -1 -1 0  1 -1 0  1 1 0  -1 1 0  4  -0.5 -0.5 0  0.5 -0.5 0  0.5 0.5 0  -0.5 0.5 0 ) "
+            "Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) ) )")
+    img, _ = render(scene(body))
+    assert px(img, 32, 32) == (0, 0, 255), "the second contour is a hole"
+    assert is_red(px(img, 20, 32)) and is_red(px(img, 44, 44)), "the ring around it is filled"
+
+
+def test_emissive_colour_lights_an_object_in_the_dark():
+    view = ORTHO_VIEW.replace("Light ( True 1 1 1 1 )", "Light ( False 1 1 1 1 )")
+    body = "Container ( Box ( 0 0 1  0 1 0  1 0 0  -0.5 -0.5 -0.5 ) Container ( AttributeSet ( ) Quesa:EmissiveColor ( 0 1 0 ) ) )"
+    img, _ = render(scene(body, view))
+    assert px(img, 32, 32)[1] > 200
