@@ -39,11 +39,21 @@ def _f(v) -> np.ndarray:
     return np.asarray(v, np.float64)
 
 
-def subdivision(style: tuple, default: tuple[int, int] = (32, 16)) -> tuple[int, int]:
+def subdivision(style: tuple, default: tuple[int, int] = (32, 16), extent: tuple[float, float] | None = None) -> tuple[int, int]:
+    """Segments along u and v: Constant gives them; WorldSpace gives the longest edge, so the counts
+    follow the object's size (``extent``: its lengths along u and v); ScreenSpace needs a camera and
+    uses a density suited to display."""
     method, c1, c2 = style
     if method == 0:
         return max(3, int(c1)), max(2, int(c2))
+    if method == 1 and extent is not None and c1 and c1 > 0:
+        return (int(min(512, max(3, math.ceil(extent[0] / float(c1))))),
+                int(min(512, max(2, math.ceil(extent[1] / float(c1))))))
     return default
+
+
+def _len(v) -> float:
+    return float(np.linalg.norm(v))
 
 
 # -- polygonal geometry ----------------------------------------------------------------------
@@ -300,7 +310,8 @@ def _uv(f) -> tuple[float, float, float, float]:
 def ellipsoid(node: Node, sub) -> list[Piece]:
     f = node.fields
     o, ax, maj, mnr = _f(f["origin"]), _f(f["orientation"]), _f(f["majorRadius"]), _f(f["minorRadius"])
-    nu, nv = subdivision(sub)
+    r = max(_len(maj), _len(mnr), _len(ax))
+    nu, nv = subdivision(sub, extent=(2 * math.pi * r, math.pi * r))
     u0, u1, v0, v1 = _uv(f)
     U, V = _grid(nu, nv, u0, u1, v0, v1)
     theta, phi = 2 * math.pi * U, math.pi * V  # v from the -orientation pole (0) to the +orientation pole (1)
@@ -312,7 +323,7 @@ def ellipsoid(node: Node, sub) -> list[Piece]:
 def cylinder_like(node: Node, sub, cone: bool) -> list[Piece]:
     f = node.fields
     o, ax, maj, mnr = _f(f["origin"]), _f(f["orientation"]), _f(f["majorRadius"]), _f(f["minorRadius"])
-    nu, nv = subdivision(sub, (32, 1))
+    nu, nv = subdivision(sub, (32, 1), (2 * math.pi * max(_len(maj), _len(mnr)), _len(ax)))
     u0, u1, v0, v1 = _uv(f)
     U, V = _grid(nu, max(1, nv if nv > 1 else 1), u0, u1, v0, v1)
     theta = 2 * math.pi * U
@@ -359,7 +370,8 @@ def torus(node: Node, sub) -> list[Piece]:
     f = node.fields
     o, ax, maj, mnr = _f(f["origin"]), _f(f["orientation"]), _f(f["majorRadius"]), _f(f["minorRadius"])
     ratio = float(f.get("ratio", 1.0))
-    nu, nv = subdivision(sub)
+    ring_r = max(_len(maj), _len(mnr))
+    nu, nv = subdivision(sub, extent=(2 * math.pi * ring_r, 2 * math.pi * _len(ax) * max(ratio, 1.0)))
     u0, u1, v0, v1 = _uv(f)
     U, V = _grid(nu, nv, u0, u1, v0, v1)
     theta, phi = 2 * math.pi * U, 2 * math.pi * V
@@ -427,7 +439,8 @@ def nurb_curve(node: Node, sub) -> list[Piece]:
     knots = _f(f["knots"])
     if order < 2 or n < order or len(knots) != order + n:
         return []
-    segments, _ = subdivision(sub, (16 * (n - order + 1), 1))
+    span = float(np.sum(np.linalg.norm(np.diff(_dehomogenise(pts), axis=0), axis=1)))  # control polygon length
+    segments, _ = subdivision(sub, (16 * (n - order + 1), 1), (span, span))
     t = np.linspace(knots[order - 1], knots[n], segments + 1)
     curve = _dehomogenise(nurbs_basis(knots, order, n, t) @ pts)
     seg = np.stack([_ar(segments), _ar(segments) + 1], 1)

@@ -173,3 +173,13 @@ def test_unknown_objects_are_not_drawn():
 def test_polyhedron_triangles():
     sc = scene("Polyhedron ( 4 0 2  0 0 0 1 0 0 1 1 0 0 1 0  0 1 2 Edge01  0 2 3 None )".replace("Edge01", "1").replace("None", "0"))
     assert len(sc.items[0].cells) == 2 and list(sc.items[0].cell_parts) == [0, 1]
+
+
+def test_subdivision_style_sets_the_tessellation_density():
+    constant = scene("SubdivisionStyle ( Constant 10 5 ) Ellipsoid ( )").items[0]
+    assert len(constant.cells) == 2 * 10 * 5
+    coarse = scene("SubdivisionStyle ( WorldSpace 1 ) Ellipsoid ( 0 0 1  1 0 0  0 1 0  0 0 0  0 1 0 1 )").items[0]
+    fine = scene("SubdivisionStyle ( WorldSpace 0.1 ) Ellipsoid ( 0 0 1  1 0 0  0 1 0  0 0 0  0 1 0 1 )").items[0]
+    assert len(fine.cells) > 50 * len(coarse.cells) / 2, "edges no longer than 0.1 need many more triangles"
+    curve = scene("SubdivisionStyle ( Constant 7 1 ) NURBCurve ( 2 2  0 0 0 1  1 0 0 1  0 0 1 1 )").items[0]
+    assert len(curve.cells) == 7
