@@ -99,29 +99,37 @@ def mesh(node: Node, sub) -> list[Piece]:
         tris = corners[:, local].reshape(-1, 3)
         parts = np.repeat(_ar(len(corners)), k - 2)
         return [Piece("triangles", pts, tris, parts, _ar(len(pts)))]
-    tris_out, parts_out = [], []
+    # faces (positive counts) get face numbers; a negative count is a hole of the face before it
     off = faces.offsets
-    face_no = -1
-    i = 0
-    n = len(counts)
-    while i < n:
-        c = counts[i]
-        outer = idx[off[i]:off[i + 1]]
+    is_face = counts > 0
+    face_no = np.cumsum(is_face) - 1
+    has_hole = np.zeros(len(counts), bool)
+    holes_of = np.flatnonzero(~is_face)
+    owner = np.maximum.accumulate(np.where(is_face, np.arange(len(counts)), -1))
+    if holes_of.size:
+        has_hole[owner[holes_of][owner[holes_of] >= 0]] = True
+    simple = np.flatnonzero(is_face & ~has_hole & (counts >= 3))
+    # fans of all simple faces at once: triangle j of face f is (f0, f0 + j + 1, f0 + j + 2)
+    n_tri = counts[simple] - 2
+    face_of_tri = np.repeat(simple, n_tri)
+    j = np.arange(int(n_tri.sum())) - np.repeat(np.cumsum(n_tri) - n_tri, n_tri)
+    start = off[face_of_tri]
+    tris = np.stack([idx[start], idx[start + j + 1], idx[start + j + 2]], 1)
+    parts = face_no[face_of_tri]
+    extra_t, extra_p = [], []
+    for f in np.flatnonzero(has_hole & (counts >= 3)):  # only faces with holes need ear clipping
         holes = []
-        j = i + 1
-        while j < n and counts[j] < 0:
-            holes.append(idx[off[j]:off[j + 1]])
-            j += 1
-        if c > 0:
-            face_no += 1
-            if len(outer) >= 3:
-                tri = polygon_with_holes(pts, outer, holes) if holes else outer[fan(len(outer))]
-                tris_out.append(tri)
-                parts_out.append(np.full(len(tri), face_no))
-        i = j
-    tris = np.concatenate(tris_out) if tris_out else np.zeros((0, 3), np.int64)
-    parts = np.concatenate(parts_out) if parts_out else np.zeros(0, np.int64)
-    return [Piece("triangles", pts, tris, parts, _ar(len(pts)))]
+        k = f + 1
+        while k < len(counts) and counts[k] < 0:
+            holes.append(idx[off[k]:off[k + 1]])
+            k += 1
+        tri = polygon_with_holes(pts, idx[off[f]:off[f + 1]], holes)
+        extra_t.append(tri)
+        extra_p.append(np.full(len(tri), face_no[f]))
+    if extra_t:
+        tris = np.concatenate([tris] + extra_t)
+        parts = np.concatenate([parts] + extra_p)
+    return [Piece("triangles", pts, tris.astype(np.int64), parts.astype(np.int64), _ar(len(pts)))]
 
 
 def polygon_with_holes(points: np.ndarray, outer: np.ndarray, holes: list[np.ndarray]) -> np.ndarray:

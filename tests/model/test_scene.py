@@ -183,3 +183,11 @@ def test_subdivision_style_sets_the_tessellation_density():
     assert len(fine.cells) > 50 * len(coarse.cells) / 2, "edges no longer than 0.1 need many more triangles"
     curve = scene("SubdivisionStyle ( Constant 7 1 ) NURBCurve ( 2 2  0 0 0 1  1 0 0 1  0 0 1 1 )").items[0]
     assert len(curve.cells) == 7
+
+
+def test_mesh_with_mixed_face_sizes_is_fanned_without_python_loops():
+    sc = scene("Mesh ( 7  0 0 0 1 0 0 1 1 0 0 1 0  2 0 0 2 1 0 3 0 0  3 0  4 0 1 2 3  3 1 4 5  3 4 6 5 )")
+    item = sc.items[0]
+    assert len(item.cells) == 2 + 1 + 1
+    assert list(item.cell_parts) == [0, 0, 1, 2]
+    np.testing.assert_array_equal(item.cells[:2], [[0, 1, 2], [0, 2, 3]])
