@@ -312,7 +312,11 @@ def _disk_piece(center, a, b, u0, u1, n, role, reverse=False) -> Piece:
 
 
 def _uv(f) -> tuple[float, float, float, float]:
-    return f.get("uMin", 0.0), f.get("uMax", 1.0), f.get("vMin", 0.0), f.get("vMax", 1.0)
+    """Parameter limits; a u range whose maximum is below its minimum wraps through u = 0 (uMin 0.85, uMax 0.15)."""
+    u0, u1, v0, v1 = f.get("uMin", 0.0), f.get("uMax", 1.0), f.get("vMin", 0.0), f.get("vMax", 1.0)
+    if u1 < u0:
+        u1 += 1.0
+    return u0, u1, v0, v1
 
 
 def ellipsoid(node: Node, sub) -> list[Piece]:
@@ -341,16 +345,34 @@ def cylinder_like(node: Node, sub, cone: bool) -> list[Piece]:
 
 
 def cap_pieces(node: Node, sub, caps: int, cone: bool) -> list[Piece]:
-    """Caps ( Top | Bottom ): discs at the ends (a cone has only a bottom)."""
+    """Caps ( Top | Bottom | Interior ) of a Cone or Cylinder.
+
+    Bottom and Top are discs (pie slices for a partial u range) at vMin and
+    vMax; a cone has no top, its cut-off top (vMax < 1) is interior.  Interior
+    (a Quesa extension) also closes a partial u range with the two planes from
+    the axis to the cut edges.
+    """
     f = node.fields
     o, ax, maj, mnr = _f(f["origin"]), _f(f["orientation"]), _f(f["majorRadius"]), _f(f["minorRadius"])
-    nu, _ = subdivision(sub, (32, 1))
-    u0, u1, _, v1 = _uv(f)
+    nu, _ = subdivision(sub, (32, 1), (2 * math.pi * max(_len(maj), _len(mnr)), _len(ax)))
+    u0, u1, v0, v1 = _uv(f)
+    scale = (lambda v: 1.0 - v) if cone else (lambda v: 1.0)  # noqa: E731
     out = []
-    if caps & 2:
-        out.append(_disk_piece(o, maj, mnr, u0, u1, nu, "bottom", reverse=True))
-    if caps & 1 and not cone:
+    if caps & 2 and scale(v0) > 0:
+        out.append(_disk_piece(o + v0 * ax, maj * scale(v0), mnr * scale(v0), u0, u1, nu, "bottom", reverse=True))
+    if not cone and caps & 1:
         out.append(_disk_piece(o + v1 * ax, maj, mnr, u0, u1, nu, "top"))
+    if caps & 4:
+        if cone and v1 < 1.0:
+            out.append(_disk_piece(o + v1 * ax, maj * scale(v1), mnr * scale(v1), u0, u1, nu, "interior"))
+        if u1 - u0 < 1.0:
+            for u, flip in ((u0, True), (u1, False)):
+                theta = 2 * math.pi * u
+                radial = math.cos(theta) * maj + math.sin(theta) * mnr
+                quad = np.array([o + v0 * ax, o + v0 * ax + scale(v0) * radial, o + v1 * ax + scale(v1) * radial, o + v1 * ax])
+                tris = np.array([[0, 1, 2], [0, 2, 3]])
+                out.append(Piece("triangles", quad, tris[:, ::-1] if flip else tris, np.zeros(2, np.int64), np.full(4, -1),
+                                 uvs=np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float64), role="interior"))
     return out
 
 

@@ -191,3 +191,16 @@ def test_mesh_with_mixed_face_sizes_is_fanned_without_python_loops():
     assert len(item.cells) == 2 + 1 + 1
     assert list(item.cell_parts) == [0, 0, 1, 2]
     np.testing.assert_array_equal(item.cells[:2], [[0, 1, 2], [0, 2, 3]])
+
+
+def test_cone_caps_partial_u_range_and_cap_attribute_sets():
+    sc = scene("""Container ( Cone ( 0 4 0  0 0 1  3 0 0  0 -2 0  0.85 0.15 0 0.6 ) Caps ( Bottom | Interior )
+        Container ( BottomCapAttributeSet ( ) Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) ) )
+        Container ( FaceCapAttributeSet ( ) Container ( AttributeSet ( ) DiffuseColor ( 0 0 1 ) ) )
+        Container ( InteriorCapAttributeSet ( ) Container ( AttributeSet ( ) DiffuseColor ( 1 1 0 ) ) ) )""")
+    colours = [i.material.diffuse for i in sc.items]
+    assert colours == [(0, 0, 1), (1, 0, 0), (1, 1, 0), (1, 1, 0), (1, 1, 0)], "face, bottom, cut-off top, two cut planes"
+    face = sc.items[0]
+    angles = np.degrees(np.arctan2(face.points[:, 0], face.points[:, 2]))
+    span = (angles.max() - angles.min()) if angles.max() - angles.min() < 180 else 360 - (angles.max() - angles.min())
+    assert 0 < span < 120, "uMin 0.85 .. uMax 0.15 wraps through 0: a 108-degree wedge, not the other 252"
