@@ -201,6 +201,7 @@ def test_cone_caps_partial_u_range_and_cap_attribute_sets():
     colours = [i.material.diffuse for i in sc.items]
     assert colours == [(0, 0, 1), (1, 0, 0), (1, 1, 0), (1, 1, 0), (1, 1, 0)], "face, bottom, cut-off top, two cut planes"
     face = sc.items[0]
-    angles = np.degrees(np.arctan2(face.points[:, 0], face.points[:, 2]))
+    rim = face.points[np.abs(face.points[:, 1] + 2) < 1e-9]  # the base ring: x = 3 sin(u), z = cos(u)
+    angles = np.degrees(np.arctan2(rim[:, 0] / 3, rim[:, 2]))
     span = (angles.max() - angles.min()) if angles.max() - angles.min() < 180 else 360 - (angles.max() - angles.min())
     assert 0 < span < 120, "uMin 0.85 .. uMax 0.15 wraps through 0: a 108-degree wedge, not the other 252"
