@@ -264,6 +264,14 @@ def set_camera(renderer: vtk.vtkRenderer, scene: Scene, view: str, width: int, h
             fov = math.degrees(file_cam.field_of_view)
             cam.SetUseHorizontalViewAngle(file_cam.aspect < 1.0)
             cam.SetViewAngle(min(max(fov, 1.0), 179.0))
+        # CameraViewPort picks a window of the view plane ([-1, 1] both ways = all of it); a view plane
+        # camera's centre offset moves that window the same way
+        ox, oy, vw, vh = file_cam.viewport
+        cx, cy = ox + vw / 2 + file_cam.center[0], oy - vh / 2 + file_cam.center[1]
+        if (cx, cy) != (0.0, 0.0) and file_cam.kind != "orthographic":
+            cam.SetWindowCenter(cx, cy)
+        if vh > 0 and vh != 2.0:
+            cam.Zoom(2.0 / vh)
         cam.SetClippingRange(max(file_cam.hither, 1e-4), max(file_cam.yon, file_cam.hither * 2))
         return
     direction, up = VIEWS.get(view, VIEWS["iso"])

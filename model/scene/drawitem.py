@@ -86,6 +86,8 @@ class CameraItem:
     field_of_view: float = 0.7853982  # radians, vertical for VTK after aspect handling
     aspect: float = 1.0
     ortho: tuple[float, float, float, float] | None = None  # left, top, right, bottom
+    viewport: tuple[float, float, float, float] = (-1.0, 1.0, 2.0, 2.0)  # CameraViewPort: origin x, y, width, height
+    center: tuple[float, float] = (0.0, 0.0)  # ViewPlaneCamera: centre on the view plane, in units of its half sizes
     path: tuple[str, ...] = ()
 
 

@@ -322,6 +322,8 @@ class _Evaluator:
                 cam.location, cam.point_of_interest, cam.up = tuple(c["location"]), tuple(c["pointOfInterest"]), tuple(c["upVector"])
             elif c.type.name == "CameraRange":
                 cam.hither, cam.yon = float(c["hither"]), float(c["yon"])
+            elif c.type.name == "CameraViewPort":
+                cam.viewport = (*c["origin"], float(c["width"]), float(c["height"]))
         if node.type.name == "ViewAngleAspectCamera":
             cam.field_of_view, cam.aspect = float(f["fieldOfView"]), float(f["aspectRatioXtoY"]) or 1.0
         elif node.type.name == "OrthographicCamera":
@@ -330,6 +332,8 @@ class _Evaluator:
             d = max(float(f["viewPlane"]), 1e-9)
             cam.field_of_view = 2 * float(np.arctan2(float(f["halfHeightAtViewPlane"]), d))
             cam.aspect = float(f["halfWidthAtViewPlane"]) / max(float(f["halfHeightAtViewPlane"]), 1e-9)
+            cam.center = (float(f["centerXOnViewPlane"]) / max(float(f["halfWidthAtViewPlane"]), 1e-9),
+                          float(f["centerYOnViewPlane"]) / max(float(f["halfHeightAtViewPlane"]), 1e-9))
         self.scene.cameras.append(cam)
 
 

@@ -178,3 +178,11 @@ def test_emissive_colour_lights_an_object_in_the_dark():
     body = "Container ( Box ( 0 0 1  0 1 0  1 0 0  -0.5 -0.5 -0.5 ) Container ( AttributeSet ( ) Quesa:EmissiveColor ( 0 1 0 ) ) )"
     img, _ = render(scene(body, view))
     assert px(img, 32, 32)[1] > 200
+
+
+def test_camera_viewport_zooms_into_part_of_the_view_plane():
+    view = ORTHO_VIEW.replace("CameraRange ( 1 100 )", "CameraRange ( 1 100 ) CameraViewPort ( -0.5 0.5 1 1 )")
+    doc = scene("Container ( Box ( 0 0 1  0 1 0  1 0 0  -0.5 -0.5 -0.5 ) Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) ) )", view)
+    img, _ = render(doc)
+    red = np.flatnonzero((img[32, :, 0] > 150) & (img[32, :, 2] < 60))
+    assert 30 <= len(red) <= 34, "the central half of the view plane fills the image: the box is twice as wide"
