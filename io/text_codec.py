@@ -14,7 +14,7 @@ from threedmf.model.catalogue import RAGGED, Field, Layout
 from threedmf.model.primitives import ENUM_LOOKUP, ENUM_NAMES, FLAG_TABLES, PRIMITIVES, flag_keywords
 from threedmf.model.values import Ragged
 
-from .binary_codec import attribute_array_shape, split_records, Mismatch as BinaryMismatch
+from .binary_codec import Mismatch as BinaryMismatch, attribute_array_shape, index_width, split_records
 from .text_lex import Mismatch, Tok, Values, quote, token_number, unescape
 
 F32_OVERFLOW = float.fromhex("0x1.ffffffp+127")  # the smallest magnitude that rounds to infinity in float32
@@ -57,8 +57,16 @@ def _decode_field(f: Field, values: Values, out: dict, parent) -> Any:
         return arr.reshape(n, comps) if comps > 1 else arr
     if kind in ("index", "tmedges"):
         n = f.count_of(out)
-        arr = values.take_numbers(n * prim.components)
-        return _to_dtype(arr, "u4").reshape(n, prim.components)
+        arr = _to_dtype(values.take_numbers(n * prim.components), "u4").reshape(n, prim.components)
+        if kind == "tmedges":
+            # "none" is the all-ones value of the binary width (255 for < 256 triangles); hold it as 0xFFFFFFFF
+            # as the binary reader does, whichever spelling the text used
+            for cols, count_field in ((slice(0, 2), f.width_from[0]), (slice(2, 4), f.width_from[1])):
+                width = index_width(int(out[count_field]))
+                if width < 4:
+                    part = arr[:, cols]
+                    part[part == (1 << (8 * width)) - 1] = 0xFFFFFFFF
+        return arr
     if f.is_array:
         n = f.count_of(out)
         if n < 0:

@@ -16,7 +16,7 @@ import numpy as np
 from ..node import Node, Ref, UnknownNode
 from .drawitem import CameraItem, DrawItem, LightItem, Material, Scene
 from .pixels import PixelError, decode_bitmap, decode_image
-from .tessellate import TESSELLATORS, cap_pieces
+from .tessellate import TESSELLATORS, cap_pieces, trimesh_edges
 from .transforms import IDENTITY, MATRIX_OF, apply, apply_vectors
 
 INLINE, DO_NOT_DRAW, DO_NOT_PICK = 0x01, 0x02, 0x10
@@ -177,10 +177,14 @@ class _Evaluator:
                     cap_sets[tname[:-len("CapAttributeSet")].lower()] = attributes_of(inner)
             elif tname == "AttributeArray":
                 arrays.append(target)
+            elif tname == "MeshCorners":
+                lists["MeshCorners"] = target
         if state.highlight is not None and attrs.get("HighlightState"):
             attrs.update(state.highlight)
         try:
             pieces = make(node, state.subdivision)
+            if node.type.name == "TriMesh" and state.fill == 1 and int(node.fields.get("numEdges", 0)):
+                pieces = [trimesh_edges(node)]  # edge fill draws the TriMesh's own edge list
             if node.type.name in ("Cone", "Cylinder") and caps:
                 pieces += cap_pieces(node, state.subdivision, caps, node.type.name == "Cone")
         except (ValueError, IndexError, KeyError, TypeError) as exc:
@@ -193,6 +197,8 @@ class _Evaluator:
             item = self.item(node, path, piece, own, state)
             if piece.role == "face":
                 self.apply_part_attributes(item, lists, arrays, own, state.matrix)
+                if "MeshCorners" in lists and item.kind == "triangles":
+                    apply_corners(item, lists["MeshCorners"], state.matrix)
             if node.type.name in ("Marker", "PixmapMarker"):
                 self.marker_image(node, item, path)
             self.scene.items.append(item)
@@ -250,7 +256,11 @@ class _Evaluator:
             f = arr.fields
             kind, pos = int(f["attributeType"]), int(f["positionOfArray"])
             values = np.asarray(f["values"], np.float64)
-            if kind == 5 and pos == 0:
+            if pos == 1 and item.kind == "lines" and kind == 5:  # edge colours of an edge-filled TriMesh
+                item.cell_colors = values.reshape(-1, 3)[item.cell_parts]
+            elif pos == 0 and item.kind != "triangles":
+                continue
+            elif kind == 5 and pos == 0:
                 item.cell_colors = values.reshape(-1, 3)[item.cell_parts]
             elif kind == 5 and pos == 2:
                 item.point_colors = values.reshape(-1, 3)[np.maximum(item.point_parts, 0)]
@@ -427,3 +437,59 @@ def _texture_of(shader: Node | None):
         elif target.type.name == "Shader":
             wrap = (int(target["uBoundary"]), int(target["vBoundary"]))
     return texture, uv, wrap
+
+
+def vertex_normals(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Area-weighted averages of the face normals at each point (what Gouraud shading uses)."""
+    p = points[cells]
+    face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    out = np.zeros((len(points), 3))
+    for k in range(3):
+        out[:, k] = np.bincount(cells.reshape(-1), weights=np.repeat(face[:, k], 3), minlength=len(points))
+    n = np.linalg.norm(out, axis=1, keepdims=True)
+    return out / np.where(n == 0, 1.0, n)
+
+
+def apply_corners(item: DrawItem, corners: Node, matrix: np.ndarray) -> None:
+    """MeshCorners: a vertex as used by the listed faces gets its own attributes (a crease normal, a colour).
+
+    Such a corner becomes a point of its own, so the faces around a crease no
+    longer share one averaged normal.
+    """
+    rag = corners.fields["corners"]
+    sets = []
+    for child in corners.children:
+        target = child.target if isinstance(child, Ref) else child
+        sets.append(attributes_of(target) if target is not None and target.type is not None else {})
+    if not any("Normal" in a or "DiffuseColor" in a for a in sets):
+        return
+    normals = item.normals if item.normals is not None else vertex_normals(item.points, item.cells)
+    colors = item.point_colors
+    cells = item.cells.copy()
+    points, new_normals, new_colors, parts = [item.points], [normals], [colors] if colors is not None else None, [item.point_parts]
+    next_index = len(item.points)
+    vertex_of = np.asarray(rag.heads["vertexIndex"], np.int64)
+    offsets = rag.offsets
+    vertex_rows = item.point_parts  # mesh points are the mesh vertices, in order
+    for c, vertex in enumerate(vertex_of.tolist()):
+        attrs = sets[c] if c < len(sets) else {}
+        faces = np.asarray(rag.values[offsets[c]:offsets[c + 1]], np.int64)
+        where = np.isin(item.cell_parts, faces)[:, None] & (cells == vertex)
+        if not where.any() or vertex >= len(vertex_rows):
+            continue
+        cells[where] = next_index
+        next_index += 1
+        points.append(item.points[vertex][None])
+        n = np.asarray(attrs["Normal"], np.float64)[None] if "Normal" in attrs else None
+        new_normals.append(apply_vectors(matrix, n) if n is not None else normals[vertex][None])
+        if new_colors is not None:
+            new_colors.append(np.asarray(attrs.get("DiffuseColor", colors[vertex]), np.float64)[None])
+        parts.append(np.array([vertex]))
+    item.cells = cells
+    item.points = np.concatenate(points)
+    item.normals = np.concatenate(new_normals)
+    item.point_parts = np.concatenate(parts)
+    if new_colors is not None:
+        item.point_colors = np.concatenate(new_colors)
+    if item.uvs is not None:
+        item.uvs = item.uvs[np.maximum(item.point_parts, 0)] if len(item.uvs) == len(vertex_rows) else None

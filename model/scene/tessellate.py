@@ -65,6 +65,15 @@ def trimesh(node: Node, sub) -> list[Piece]:
     return [Piece("triangles", pts, tris, _ar(len(tris)), _ar(len(pts)))]
 
 
+def trimesh_edges(node: Node) -> Piece:
+    """A TriMesh's own edge list as segments, numbered as the edges are."""
+    f = node.fields
+    pts = _f(f["points"])
+    edges = np.asarray(f["edges"], np.int64).reshape(-1, 4)[:, :2]
+    ok = np.all((edges >= 0) & (edges < len(pts)), axis=1)
+    return Piece("lines", pts, edges[ok], np.flatnonzero(ok), _ar(len(pts)))
+
+
 def trigrid(node: Node, sub) -> list[Piece]:
     f = node.fields
     rows, cols = int(f["numRows"]), int(f["numColumns"])

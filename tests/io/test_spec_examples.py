@@ -383,3 +383,12 @@ def test_a_number_beyond_float32_keeps_the_object_verbatim():
     assert [n.category for n in doc.roots] == ["unknown", "unknown"]
     assert sum(f.severity == "warning" for f in doc.findings) == 2
     assert b"DiffuseColor ( 1 1e39 0 )" in write_bytes(doc, "text")
+
+
+def test_trimesh_edge_without_a_second_triangle_reads_alike_in_both_encodings():
+    doc = read_bytes(b"3DMetafile ( 1 6 Normal toc> )\n"
+                     b"TriMesh ( 1 0 1 0 3 0  0 1 2  0 1 0 255  0 0 0 1 0 0 0 1 0  0 0 0 1 1 0 False )\n")
+    edges = only(doc)["edges"]
+    assert edges.tolist() == [[0, 1, 0, 0xFFFFFFFF]], "255 is 'none' for a mesh of fewer than 255 triangles"
+    assert first_difference(doc, read_bytes(write_bytes(doc))) is None
+    assert first_difference(doc, read_bytes(write_bytes(doc, "text"))) is None

@@ -205,3 +205,22 @@ def test_cone_caps_partial_u_range_and_cap_attribute_sets():
     angles = np.degrees(np.arctan2(rim[:, 0] / 3, rim[:, 2]))
     span = (angles.max() - angles.min()) if angles.max() - angles.min() < 180 else 360 - (angles.max() - angles.min())
     assert 0 < span < 120, "uMin 0.85 .. uMax 0.15 wraps through 0: a 108-degree wedge, not the other 252"
+
+
+def test_mesh_corners_split_a_vertex_with_its_own_normal():
+    sc = scene("""Container ( Mesh ( 4  0 0 0  1 0 0  1 1 0  0 1 0  2 0  3 0 1 2  3 0 2 3 )
+        Container ( MeshCorners ( 1  2 1 0 ) Container ( AttributeSet ( ) Normal ( 1 0 0 ) ) ) )""")
+    item = sc.items[0]
+    assert len(item.points) == 5 and item.point_parts[-1] == 2, "vertex 2 of face 0 became a point of its own"
+    assert item.cells[0].tolist() == [0, 1, 4] and item.cells[1].tolist() == [0, 2, 3]
+    np.testing.assert_allclose(item.normals[4], [1, 0, 0])
+    np.testing.assert_allclose(item.normals[2], [0, 0, 1])
+
+
+def test_edge_filled_trimesh_draws_its_edge_list_with_edge_colours():
+    sc = scene("""FillStyle ( Edges )
+        Container ( TriMesh ( 2 0 2 1 4 0  0 1 2  0 2 3  0 2 0 1  1 2 0 255  0 0 0 1 0 0 1 1 0 0 1 0  0 0 0 1 1 0 False )
+          AttributeArray ( 5 0 1 0 0  1 0 0  0 1 0 ) )""")
+    item = sc.items[0]
+    assert item.kind == "lines" and item.cells.tolist() == [[0, 2], [1, 2]] and list(item.cell_parts) == [0, 1]
+    np.testing.assert_allclose(item.cell_colors, [[1, 0, 0], [0, 1, 0]])
