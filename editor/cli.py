@@ -218,6 +218,17 @@ def _location_of(doc, node):
     return None
 
 
+def _unwritable(target: Path) -> int | None:
+    """Say in one line why ``target`` cannot be an output file (and return the exit code), or None."""
+    if target.is_dir():
+        print(f"3dmf: error: {target} is a folder; give a file name", file=sys.stderr)
+        return EXIT_USAGE
+    if str(target.parent) and not target.parent.is_dir():
+        print(f"3dmf: error: cannot write {target}: folder {target.parent} does not exist", file=sys.stderr)
+        return EXIT_ERRORS
+    return None
+
+
 def cmd_convert(args) -> int:
     if args.little_endian and args.encoding != "binary":
         print("3dmf: error: --little-endian applies to --binary output only", file=sys.stderr)
@@ -230,12 +241,9 @@ def cmd_convert(args) -> int:
                 return EXIT_USAGE
         except OSError:
             pass
-    if dst.is_dir():
-        print(f"3dmf: error: {dst} is a folder; give a file name", file=sys.stderr)
-        return EXIT_USAGE
-    if not dst.parent.exists() and str(dst.parent):
-        print(f"3dmf: error: cannot write {dst}: folder {dst.parent} does not exist", file=sys.stderr)
-        return EXIT_ERRORS
+    problem = _unwritable(dst)
+    if problem is not None:
+        return problem
     doc = _load(args.input)
     if doc is None:
         return EXIT_ERRORS
@@ -257,9 +265,9 @@ def cmd_convert(args) -> int:
 
 def cmd_render(args) -> int:
     out = Path(args.output)
-    if out.is_dir() or (str(out.parent) and not out.parent.is_dir()):
-        print(f"3dmf: error: cannot write {out}: {'it is a folder' if out.is_dir() else 'its folder does not exist'}", file=sys.stderr)
-        return EXIT_ERRORS
+    problem = _unwritable(out)
+    if problem is not None:
+        return problem
     doc = _load(args.file)
     if doc is None:
         return EXIT_ERRORS

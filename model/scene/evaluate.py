@@ -143,7 +143,7 @@ class _Evaluator:
         elif name == "HighlightStyle":
             state.highlight = {}
             for child in node.children:
-                target = child.target if isinstance(child, Ref) else child
+                target = _deref(child)
                 if target is not None and target.type is not None and target.type.name == "AttributeSet":
                     state.highlight.update(attributes_of(target))
                 elif target is not None and target.category == "attribute":  # sloppy files: attributes directly
@@ -161,7 +161,7 @@ class _Evaluator:
         cap_sets: dict[str, dict] = {}
         arrays: list[Node] = []
         for child in node.children:
-            target = child.target if isinstance(child, Ref) else child
+            target = _deref(child)
             if target is None or target.type is None:
                 continue
             tname = target.type.name
@@ -172,7 +172,7 @@ class _Evaluator:
             elif tname == "Caps":
                 caps = int(target.fields["caps"])
             elif tname in ("TopCapAttributeSet", "BottomCapAttributeSet", "FaceCapAttributeSet", "InteriorCapAttributeSet"):
-                inner = next((c.target if isinstance(c, Ref) else c for c in target.children), None)
+                inner = next((_deref(c) for c in target.children), None)
                 if inner is not None:
                     cap_sets[tname[:-len("CapAttributeSet")].lower()] = attributes_of(inner)
             elif tname == "AttributeArray":
@@ -277,7 +277,7 @@ class _Evaluator:
     # -- view hints, lights, cameras ---------------------------------------------------------------
     def view_hints(self, node: Node, path: tuple, state: State) -> None:
         for i, child in enumerate(node.children):
-            target = child.target if isinstance(child, Ref) else child
+            target = _deref(child)
             if target is None or target.type is None:
                 continue
             cpath = path + (f"c{i}",)
@@ -291,7 +291,7 @@ class _Evaluator:
                 self.light(target, cpath, state)
             elif target.type.name == "LightGroup":
                 for j, member in enumerate(target.members or []):
-                    m = member.target if isinstance(member, Ref) else member
+                    m = _deref(member)
                     if m is not None and m.category == "light":
                         self.light(m, cpath + (f"m{j}",), state)
             elif target.category == "camera":
@@ -325,7 +325,7 @@ class _Evaluator:
         cam = CameraItem({"OrthographicCamera": "orthographic", "ViewPlaneCamera": "viewplane"}.get(node.type.name, "perspective"),
                          path=path)
         for child in node.children:
-            c = child.target if isinstance(child, Ref) else child
+            c = _deref(child)
             if c is None or c.type is None:
                 continue
             if c.type.name == "CameraPlacement":
@@ -349,6 +349,11 @@ class _Evaluator:
 
 # -- attributes ---------------------------------------------------------------------------------
 
+def _deref(node: Node | None) -> Node | None:
+    """A reference stands for its target wherever an object may appear."""
+    return node.target if isinstance(node, Ref) else node
+
+
 def _attribute_value(node: Node):
     f = node.fields
     return next(iter(f.values())) if len(f) == 1 else tuple(f.values())
@@ -358,7 +363,7 @@ def attributes_of(attr_set: Node) -> dict:
     """Attribute type name -> value for the children of an AttributeSet (a TextureShader child is its surface shader)."""
     out = {}
     for child in attr_set.children:
-        target = child.target if isinstance(child, Ref) else child
+        target = _deref(child)
         if target is None or target.type is None:
             continue
         if target.category == "attribute":
@@ -388,7 +393,7 @@ def resolve_set_list(node: Node) -> dict[int, dict]:
     indices = [int(i) for i in np.asarray(f["indices"]).tolist()]
     sets = []
     for child in node.children:
-        target = child.target if isinstance(child, Ref) else child
+        target = _deref(child)
         sets.append(attributes_of(target) if target is not None and target.type is not None else {})
     if packing == 0:
         chosen = indices if indices or len(sets) != n else list(range(n))
@@ -427,7 +432,7 @@ def _texture_of(shader: Node | None):
         return None, None, (0, 0)
     texture, uv, wrap = None, None, (0, 0)
     for child in shader.children:
-        target = child.target if isinstance(child, Ref) else child
+        target = _deref(child)
         if target is None or target.type is None:
             continue
         if target.category == "texture":
@@ -459,7 +464,7 @@ def apply_corners(item: DrawItem, corners: Node, matrix: np.ndarray) -> None:
     rag = corners.fields["corners"]
     sets = []
     for child in corners.children:
-        target = child.target if isinstance(child, Ref) else child
+        target = _deref(child)
         sets.append(attributes_of(target) if target is not None and target.type is not None else {})
     if not any("Normal" in a or "DiffuseColor" in a for a in sets):
         return
