@@ -321,6 +321,8 @@ def split_records(words: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, in
         if i >= total:
             raise ValueError("records run past the end of the data")
         c = int(words[i])
+        if words[i] != c:  # a fractional count (text): not records; the careful path reports it
+            raise ValueError("record count is not a whole number")
         length = 1 + abs(c)
         k = min(remaining, (total - i) // length, block)
         if k <= 0:

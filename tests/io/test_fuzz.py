@@ -935,3 +935,11 @@ def test_truncation_at_every_offset_of_a_small_binary_file(warm):
                   _nest("bgng", 2, obj("dspg") + KDIF), obj("endg"), obj("endg"))
     for n in range(len(tri) + 1):
         check_read(tri[:n])
+
+
+def test_fractional_mesh_face_count_in_text_does_not_hang(warm):
+    """Regression: a count of 2.7 made the run splitter take zero records per step, forever."""
+    data = b"3DMetafile ( 1 6 Normal toc> )\nMesh ( 3  0 0 0 1 0 0 0 1 0  1 0  2.7 0 1 2 )\n"
+    check_read(data)
+    doc = read_bytes(data)
+    assert doc.roots[0].category == "unknown"
