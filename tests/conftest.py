@@ -112,3 +112,16 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
                 gui_reason, gui_checked = _gui_skip_reason(), True
             if gui_reason:
                 item.add_marker(pytest.mark.skip(reason=gui_reason))
+
+
+# Hypothesis: random exploration on developers' machines; in CI (CI=true) the same examples every run,
+# so that a landing is decided by the code, not by the draw. (Run with THREEDMF_FUZZ_SCALE=N locally to
+# search harder.)
+try:
+    from hypothesis import settings as _hypothesis_settings
+
+    _hypothesis_settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+    if os.environ.get("CI"):
+        _hypothesis_settings.load_profile("ci")
+except ImportError:  # pragma: no cover - hypothesis is a test dependency
+    pass
