@@ -1,0 +1,348 @@
+"""Edits as command objects: the only way the editor changes a document.
+
+Each command holds what it needs to undo itself (the old value, the removed
+node and where it was) and reports the paths it touched as a :class:`Change`,
+so views re-read just those objects.  Commands are pure Python; the editor
+wraps them in a QUndoStack.  Consecutive edits of one field by one control
+(a spin-box drag, colour-picker previews) merge into one step via
+:meth:`Command.merge`.
+
+Paths are taken when a command is made and stay valid because commands are
+done and undone strictly in stack order.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterable
+
+import numpy as np
+
+from .document import Document, Path
+from .node import Node, Ref
+
+
+class CommandError(ValueError):
+    """The edit is not allowed (an illegal child, a path that does not exist); says why."""
+
+
+@dataclass
+class Change:
+    """What a command touched: ``paths`` whose fields changed, ``structure`` paths whose children changed."""
+
+    fields: list[Path] = field(default_factory=list)
+    structure: list[Path] = field(default_factory=list)
+
+
+def parse_path(path: Path | str) -> Path:
+    return tuple(p for p in path.split("/") if p) if isinstance(path, str) else tuple(path)
+
+
+def _slot(doc: Document, parent: Path, slot: str) -> list[Node]:
+    """The list a child lives in: top level (parent ()), a node's children, or a group's members."""
+    if not parent:
+        return doc.roots
+    node = doc.node_at(parent)
+    if isinstance(node, Ref) and node.target is not None:
+        node = node.target
+    if slot == "members":
+        if node.members is None:
+            raise CommandError(f"{node.type_name} is not a group; it has no members")
+        return node.members
+    return node.children
+
+
+def split_path(path: Path) -> tuple[Path, str, int]:
+    """(parent path, slot, index) of the place a path names."""
+    if not path:
+        raise CommandError("the empty path names no object")
+    last = path[-1]
+    if last.isdigit():
+        return (), "roots", int(last)
+    if last[0] in "cm" and last[1:].isdigit():
+        return path[:-1], "members" if last[0] == "m" else "children", int(last[1:])
+    raise CommandError(f"cannot edit through the step {last!r}")
+
+
+def join_path(parent: Path, slot: str, index: int) -> Path:
+    if slot == "roots":
+        return (str(index),)
+    return parent + (f"{'m' if slot == 'members' else 'c'}{index}",)
+
+
+class Command:
+    text = "edit"
+
+    def do(self, doc: Document) -> Change:
+        raise NotImplementedError
+
+    def undo(self, doc: Document) -> Change:
+        raise NotImplementedError
+
+    def merge_key(self) -> tuple | None:
+        """Commands with the same key may merge (a continuous drag of one control)."""
+        return None
+
+    def merge(self, other: "Command") -> bool:
+        return False
+
+
+class SetFields(Command):
+    """Set one or more fields of one object (a colour, a transform, a texture's whole image)."""
+
+    def __init__(self, path: Path | str, values: dict[str, Any], control: str | None = None, text: str | None = None):
+        self.path = parse_path(path)
+        self.new = dict(values)
+        self.old: dict[str, Any] = {}
+        self.control = control
+        self.text = text or f"Set {', '.join(values)}"
+
+    def do(self, doc: Document) -> Change:
+        node = _target(doc.node_at(self.path))
+        fields = node.type.all_fields if node.type is not None else {}
+        for name in self.new:
+            if name not in fields:
+                raise CommandError(f"{node.type_name} has no field {name!r}")
+        self.old = {name: node.fields.get(name) for name in self.new}
+        node.fields.update(self.new)
+        return Change(fields=[self.path])
+
+    def undo(self, doc: Document) -> Change:
+        node = _target(doc.node_at(self.path))
+        for name, value in self.old.items():
+            if value is None:
+                node.fields.pop(name, None)
+            else:
+                node.fields[name] = value
+        return Change(fields=[self.path])
+
+    def merge_key(self) -> tuple | None:
+        return None if self.control is None else ("set", self.path, tuple(sorted(self.new)), self.control)
+
+    def merge(self, other: Command) -> bool:
+        if not isinstance(other, SetFields) or other.merge_key() is None or other.merge_key() != self.merge_key():
+            return False
+        self.new = dict(other.new)  # keep our old values: one undo step back to before the drag
+        return True
+
+
+def SetField(path: Path | str, name: str, value: Any, control: str | None = None) -> SetFields:  # noqa: N802
+    return SetFields(path, {name: value}, control, f"Set {name}")
+
+
+class SetArrayElements(Command):
+    """Change some rows of a bulk array (points, colours, indices) without copying the rest into the undo stack."""
+
+    def __init__(self, path: Path | str, name: str, rows, values, control: str | None = None):
+        self.path = parse_path(path)
+        self.name = name
+        self.rows = np.atleast_1d(np.asarray(rows, np.int64))
+        self.values = np.asarray(values)
+        self.old: np.ndarray | None = None
+        self.control = control
+        self.text = f"Edit {name}"
+
+    def do(self, doc: Document) -> Change:
+        node = _target(doc.node_at(self.path))
+        array = node.fields.get(self.name)
+        if not isinstance(array, np.ndarray):
+            raise CommandError(f"{node.type_name}.{self.name} is not an array")
+        if self.rows.size and (self.rows.min() < -len(array) or self.rows.max() >= len(array)):
+            raise CommandError(f"row {int(self.rows.max())} is outside {node.type_name}.{self.name} ({len(array)} rows)")
+        writable = array if array.flags.writeable else array.copy()  # views on the file's bytes are read-only
+        self.old = writable[self.rows].copy()
+        writable[self.rows] = self.values.astype(writable.dtype, copy=False)
+        node.fields[self.name] = writable
+        return Change(fields=[self.path])
+
+    def undo(self, doc: Document) -> Change:
+        node = _target(doc.node_at(self.path))
+        node.fields[self.name][self.rows] = self.old
+        return Change(fields=[self.path])
+
+    def merge_key(self) -> tuple | None:
+        if self.control is None:
+            return None
+        return ("rows", self.path, self.name, self.control, tuple(self.rows.tolist()))
+
+    def merge(self, other: Command) -> bool:
+        if not isinstance(other, SetArrayElements) or other.merge_key() is None or other.merge_key() != self.merge_key():
+            return False
+        self.values = other.values
+        return True
+
+
+class Insert(Command):
+    """Put new nodes at a place: top level, a node's children or a group's members."""
+
+    def __init__(self, parent: Path | str, slot: str, index: int, nodes: Node | Iterable[Node], text: str = "Insert"):
+        self.parent = parse_path(parent)
+        self.slot = slot
+        self.index = index
+        self.nodes = [nodes] if isinstance(nodes, Node) else list(nodes)
+        self.text = text
+
+    def do(self, doc: Document) -> Change:
+        target = _slot(doc, self.parent, self.slot)
+        if not 0 <= self.index <= len(target):
+            raise CommandError(f"position {self.index} is outside 0..{len(target)}")
+        if self.slot == "children":
+            owner = _target(doc.node_at(self.parent))
+            for node in self.nodes:
+                check_child(owner, node)
+        target[self.index:self.index] = self.nodes
+        return Change(structure=[self.parent])
+
+    def undo(self, doc: Document) -> Change:
+        target = _slot(doc, self.parent, self.slot)
+        del target[self.index:self.index + len(self.nodes)]
+        return Change(structure=[self.parent])
+
+
+class Delete(Command):
+    def __init__(self, path: Path | str, text: str = "Delete"):
+        self.path = parse_path(path)
+        self.parent, self.slot, self.index = split_path(self.path)
+        self.node: Node | None = None
+        self.text = text
+
+    def do(self, doc: Document) -> Change:
+        target = _slot(doc, self.parent, self.slot)
+        if not 0 <= self.index < len(target):
+            raise CommandError(f"nothing at {'/'.join(self.path)}")
+        self.node = target.pop(self.index)
+        return Change(structure=[self.parent])
+
+    def undo(self, doc: Document) -> Change:
+        _slot(doc, self.parent, self.slot).insert(self.index, self.node)
+        return Change(structure=[self.parent])
+
+
+class Move(Command):
+    """Move an object to another place (reordering or reparenting); illegal children are refused."""
+
+    def __init__(self, path: Path | str, new_parent: Path | str, slot: str, index: int, text: str = "Move"):
+        self.path = parse_path(path)
+        self.src = split_path(self.path)
+        self.dst = (parse_path(new_parent), slot, index)
+        self.text = text
+
+    def do(self, doc: Document) -> Change:
+        parent, slot, index = self.src
+        node = _slot(doc, parent, slot)[index]
+        new_parent, new_slot, new_index = self.dst
+        if new_parent[:len(self.path)] == self.path:
+            raise CommandError("an object cannot be moved into itself")
+        if new_slot == "children":
+            check_child(_target(doc.node_at(new_parent)), node)
+        del _slot(doc, parent, slot)[index]
+        target = _slot(doc, new_parent, new_slot)
+        if not 0 <= new_index <= len(target):
+            _slot(doc, parent, slot).insert(index, node)
+            raise CommandError(f"position {new_index} is outside 0..{len(target)}")
+        target.insert(new_index, node)
+        return Change(structure=[parent, new_parent])
+
+    def undo(self, doc: Document) -> Change:
+        new_parent, new_slot, new_index = self.dst
+        node = _slot(doc, new_parent, new_slot).pop(new_index)
+        parent, slot, index = self.src
+        _slot(doc, parent, slot).insert(index, node)
+        return Change(structure=[parent, new_parent])
+
+
+class Wrap(Command):
+    """Put consecutive siblings into a new group (as members) or under a new container root (as children)."""
+
+    def __init__(self, first: Path | str, count: int, wrapper: Node, text: str | None = None):
+        self.first = parse_path(first)
+        self.parent, self.slot, self.index = split_path(self.first)
+        self.count = count
+        self.wrapper = wrapper
+        self.text = text or f"Wrap in {wrapper.type_name}"
+
+    def do(self, doc: Document) -> Change:
+        target = _slot(doc, self.parent, self.slot)
+        if self.count < 1 or self.index + self.count > len(target):
+            raise CommandError("nothing to wrap there")
+        moved = target[self.index:self.index + self.count]
+        inner = self.wrapper.members if self.wrapper.members is not None else self.wrapper.children
+        if self.wrapper.members is None:
+            for node in moved:
+                check_child(self.wrapper, node)
+        inner[:] = moved
+        target[self.index:self.index + self.count] = [self.wrapper]
+        return Change(structure=[self.parent])
+
+    def undo(self, doc: Document) -> Change:
+        target = _slot(doc, self.parent, self.slot)
+        inner = self.wrapper.members if self.wrapper.members is not None else self.wrapper.children
+        target[self.index:self.index + 1] = list(inner)
+        inner[:] = []
+        return Change(structure=[self.parent])
+
+
+def _target(node: Node) -> Node:
+    return node.target if isinstance(node, Ref) and node.target is not None else node
+
+
+def check_child(parent: Node, child: Node) -> None:
+    """Refuse children the catalogue does not allow (unknown objects and references are always allowed)."""
+    if parent.type is None or child.type is None or isinstance(child, Ref):
+        return
+    allowed = set(parent.type.children)
+    if child.type.name in allowed or child.category == "element" or child.type.name == "AttributeSet" and parent.category == "geometry":
+        return
+    raise CommandError(f"a {child.type_name} cannot be a child of a {parent.type_name}"
+                       + (f" (allowed: {', '.join(sorted(allowed))})" if allowed else " (it takes no children)"))
+
+
+class History:
+    """An undo stack for scripts and tests (the editor uses QUndoStack with the same commands)."""
+
+    def __init__(self, doc: Document, on_change: Callable[[Change], None] | None = None):
+        self.doc = doc
+        self.done: list[Command] = []
+        self.undone: list[Command] = []
+        self.on_change = on_change
+        self.clean_index = 0
+
+    def push(self, command: Command) -> Change:
+        change = command.do(self.doc)
+        if self.done and self.done[-1].merge_key() is not None and len(self.done) > self.clean_index \
+                and self.done[-1].merge(command):
+            pass
+        else:
+            self.done.append(command)
+        self.undone.clear()
+        self._notify(change)
+        return change
+
+    def undo(self) -> Change | None:
+        if not self.done:
+            return None
+        command = self.done.pop()
+        change = command.undo(self.doc)
+        self.undone.append(command)
+        self._notify(change)
+        return change
+
+    def redo(self) -> Change | None:
+        if not self.undone:
+            return None
+        command = self.undone.pop()
+        change = command.do(self.doc)
+        self.done.append(command)
+        self._notify(change)
+        return change
+
+    @property
+    def is_clean(self) -> bool:
+        return len(self.done) == self.clean_index and not (self.undone and self.clean_index > len(self.done))
+
+    def set_clean(self) -> None:
+        self.clean_index = len(self.done)
+
+    def _notify(self, change: Change) -> None:
+        if self.on_change is not None:
+            self.on_change(change)
+

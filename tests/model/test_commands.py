@@ -1,0 +1,108 @@
+"""Edit commands: do, undo, redo, merging, structure edits and the catalogue's child rules."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from threedmf.io import read_bytes, write_bytes
+from threedmf.model import CATALOGUE, Node, first_difference, new
+from threedmf.model.commands import (CommandError, Delete, History, Insert, Move, SetArrayElements, SetField, SetFields,
+                                     Wrap)
+
+SRC = b"""3DMetafile ( 1 6 Normal toc> )
+BeginGroup ( DisplayGroup ( ) )
+  Container ( Box ( ) Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) ) )
+  Container ( TriMesh ( 1 0 0 0 3 0  0 1 2  0 0 0 1 0 0 0 1 0  0 0 0 1 1 0 False ) )
+EndGroup ( )
+Triangle ( 0 0 0 1 0 0 0 1 0 )
+"""
+
+
+def fresh():
+    doc = read_bytes(SRC)
+    return doc, History(doc)
+
+
+def test_set_field_undo_redo_and_the_written_file():
+    doc, history = fresh()
+    original = read_bytes(SRC)
+    change = history.push(SetField("0/m0/c0/c0", "diffuseColor", (0.0, 0.0, 1.0)))
+    assert change.fields == [("0", "m0", "c0", "c0")]
+    assert read_bytes(write_bytes(doc)).node_at("0/m0/c0/c0")["diffuseColor"] == (0.0, 0.0, 1.0)
+    history.undo()
+    assert first_difference(doc, original) is None
+    history.redo()
+    assert doc.node_at("0/m0/c0/c0")["diffuseColor"] == (0.0, 0.0, 1.0)
+
+
+def test_drags_of_one_control_merge_into_one_step():
+    doc, history = fresh()
+    for v in (0.1, 0.2, 0.3):
+        history.push(SetField("0/m0/c0/c0", "diffuseColor", (v, 0.0, 0.0), control="colour-picker"))
+    history.push(SetField("1", "vertices", np.eye(3, dtype=np.float32)))
+    assert len(history.done) == 2
+    history.undo()
+    history.undo()
+    assert doc.node_at("0/m0/c0/c0")["diffuseColor"] == (1.0, 0.0, 0.0), "one undo goes back to before the drag"
+
+
+def test_array_rows_on_read_only_file_views():
+    doc = read_bytes(write_bytes(read_bytes(SRC)))  # binary: arrays are views on the file's bytes
+    history = History(doc)
+    points = doc.node_at("0/m1")["points"]
+    assert not points.flags.writeable
+    history.push(SetArrayElements("0/m1", "points", [2], [[5, 5, 5]]))
+    assert doc.node_at("0/m1")["points"][2].tolist() == [5, 5, 5]
+    history.undo()
+    assert doc.node_at("0/m1")["points"][2].tolist() == [0, 1, 0]
+    with pytest.raises(CommandError):
+        history.push(SetArrayElements("0/m1", "points", [7], [[0, 0, 0]]))
+
+
+def test_insert_delete_move_and_reparent():
+    doc, history = fresh()
+    history.push(Insert("0", "members", 0, new("Translate", translate=(1.0, 0.0, 0.0))))
+    assert doc.node_at("0/m0").type_name == "Translate"
+    history.push(Delete("0/m0"))
+    assert doc.node_at("0/m0").type_name == "Box"
+    history.push(Move("1", "0", "members", 0))  # the Triangle into the group, first
+    assert [m.type_name for m in doc.roots[0].members] == ["Triangle", "Box", "TriMesh"] and len(doc.roots) == 1
+    history.undo()
+    history.undo()
+    history.undo()
+    assert first_difference(doc, read_bytes(SRC)) is None
+
+
+def test_illegal_children_are_refused_with_a_reason():
+    doc, history = fresh()
+    with pytest.raises(CommandError, match="cannot be a child of a Box"):
+        history.push(Insert("0/m0", "children", 0, new("CameraPlacement")))
+    with pytest.raises(CommandError, match="into itself"):
+        history.push(Move("0", "0/m0", "children", 0))
+    history.push(Insert("0/m0", "children", 0, new("FaceAttributeSetList")))
+    assert doc.node_at("0/m0/c0").type_name == "FaceAttributeSetList"
+
+
+def test_wrap_in_group_and_in_container():
+    doc, history = fresh()
+    group = Node(CATALOGUE["DisplayGroup"])
+    history.push(Wrap("0/m0", 2, group))
+    assert [m.type_name for m in doc.node_at("0/m0").members] == ["Box", "TriMesh"]
+    again = read_bytes(write_bytes(doc))
+    assert first_difference(doc, again) is None
+    history.undo()
+    assert first_difference(doc, read_bytes(SRC)) is None
+    with pytest.raises(CommandError):
+        history.push(Wrap("1", 1, new("Box")))  # a Triangle is no child of a Box
+
+
+def test_set_fields_checks_names_and_is_atomic_for_textures():
+    doc, history = fresh()
+    with pytest.raises(CommandError):
+        history.push(SetFields("1", {"radius": 1.0}))
+    tex = new("PixmapTexture", width=1, height=1, rowBytes=4, pixelSize=32, image=np.zeros(4, np.uint8))
+    history.push(Insert((), "roots", 2, tex))
+    history.push(SetFields("2", {"width": 2, "rowBytes": 8, "image": np.full(8, 255, np.uint8)}, text="Replace texture"))
+    assert read_bytes(write_bytes(doc)).node_at("2")["width"] == 2
+    history.undo()
+    assert doc.node_at("2")["width"] == 1
