@@ -31,7 +31,8 @@ class State:
     backfacing: int = 0
     interpolation: int = 1
     orientation: int = 0
-    subdivision: tuple = (2, 20.0, 0)
+    subdivision: tuple = (2, 20.0, 0)  # QD3D's view default; only an explicit style is honoured in pixels
+    subdivision_set: bool = False
     highlight: dict | None = None
     pick_id: int | None = None
     pick_parts: int = 0
@@ -132,6 +133,7 @@ class _Evaluator:
             state.orientation = int(f["orientation"])
         elif name == "SubdivisionStyle":
             state.subdivision = (int(f["method"]), f.get("c1", 0), f.get("c2", 0))
+            state.subdivision_set = True
         elif name == "PickIDStyle":
             state.pick_id = int(f["id"])
         elif name == "CastShadowsStyle":
@@ -177,16 +179,19 @@ class _Evaluator:
                     cap_sets[tname[:-len("CapAttributeSet")].lower()] = attributes_of(inner)
             elif tname == "AttributeArray":
                 arrays.append(target)
-            elif tname == "MeshCorners":
-                lists["MeshCorners"] = target
+            elif tname in ("MeshCorners", "MeshEdges"):
+                lists[tname] = target
         if state.highlight is not None and attrs.get("HighlightState"):
             attrs.update(state.highlight)
+        subdivision = self.screen_space(state, node)
         try:
-            pieces = make(node, state.subdivision)
+            pieces = make(node, subdivision)
             if node.type.name == "TriMesh" and state.fill == 1 and int(node.fields.get("numEdges", 0)):
                 pieces = [trimesh_edges(node)]  # edge fill draws the TriMesh's own edge list
             if node.type.name in ("Cone", "Cylinder") and caps:
-                pieces += cap_pieces(node, state.subdivision, caps, node.type.name == "Cone")
+                pieces += cap_pieces(node, subdivision, caps, node.type.name == "Cone")
+            if node.type.name == "Mesh" and state.fill == 1 and "MeshEdges" in lists:
+                pieces = [mesh_edges(node, lists["MeshEdges"])]  # edge fill draws the Mesh's own edge list
         except (ValueError, IndexError, KeyError, TypeError) as exc:
             self.scene.notes.append(f"{node.type_name} at {'/'.join(path)} could not be tessellated ({exc})")
             return
@@ -197,11 +202,33 @@ class _Evaluator:
             item = self.item(node, path, piece, own, state)
             if piece.role == "face":
                 self.apply_part_attributes(item, lists, arrays, own, state.matrix)
+                if "MeshEdges" in lists and item.kind == "lines":
+                    _edge_colors(item, lists["MeshEdges"], own)
                 if "MeshCorners" in lists and item.kind == "triangles":
                     apply_corners(item, lists["MeshCorners"], state.matrix)
             if node.type.name in ("Marker", "PixmapMarker"):
                 self.marker_image(node, item, path)
             self.scene.items.append(item)
+
+    def screen_space(self, state: State, node: Node) -> tuple:
+        """ScreenSpace subdivision (c1 = longest edge in pixels) as a world length, from the file's camera.
+
+        Uses the first camera seen so far and the object's distance from it; with no camera yet the
+        style is left to the tessellator's display default.
+        """
+        method, c1, c2 = state.subdivision
+        if method != 2 or not state.subdivision_set or not self.scene.cameras or not c1:
+            return state.subdivision
+        cam = self.scene.cameras[0]
+        height_px = (self.scene.image_size or (800, 600))[1]
+        if cam.ortho is not None:
+            world_per_px = abs(cam.ortho[1] - cam.ortho[3]) / max(height_px, 1)
+        else:
+            origin = np.asarray(node.fields.get("origin", node.fields.get("location", (0.0, 0.0, 0.0))), np.float64)
+            where = apply(state.matrix, origin[None])[0]
+            distance = max(float(np.linalg.norm(where - np.asarray(cam.location))), cam.hither)
+            world_per_px = 2 * distance * np.tan(cam.field_of_view / 2) / max(height_px, 1)
+        return (1, float(c1) * world_per_px, 0)
 
     def marker_image(self, node: Node, item: DrawItem, path: tuple) -> None:
         try:
@@ -442,6 +469,26 @@ def _texture_of(shader: Node | None):
         elif target.type.name == "Shader":
             wrap = (int(target["uBoundary"]), int(target["vBoundary"]))
     return texture, uv, wrap
+
+
+def mesh_edges(node: Node, edges_node: Node):
+    """A Mesh's MeshEdges as segments between its vertices, numbered as listed."""
+    from .tessellate import Piece
+
+    pts = np.asarray(node.fields["vertices"], np.float64)
+    pairs = np.asarray(edges_node.fields["edges"], np.int64).reshape(-1, 2)
+    ok = np.all((pairs >= 0) & (pairs < len(pts)), axis=1)
+    return Piece("lines", pts, pairs[ok], np.flatnonzero(ok), np.arange(len(pts)))
+
+
+def _edge_colors(item: DrawItem, edges_node: Node, base: dict) -> None:
+    """One AttributeSet child per MeshEdges edge: its DiffuseColor colours that edge."""
+    sets = [attributes_of(_deref(c)) for c in edges_node.children if _deref(c) is not None and _deref(c).type is not None]
+    if not any("DiffuseColor" in a for a in sets):
+        return
+    default = np.asarray(base.get("DiffuseColor", (1.0, 1.0, 1.0)), np.float64)
+    table = np.array([a.get("DiffuseColor", default) for a in sets] or [default], np.float64)
+    item.cell_colors = table[np.minimum(item.cell_parts, len(table) - 1)]
 
 
 def vertex_normals(points: np.ndarray, cells: np.ndarray) -> np.ndarray:

@@ -224,3 +224,20 @@ def test_edge_filled_trimesh_draws_its_edge_list_with_edge_colours():
     item = sc.items[0]
     assert item.kind == "lines" and item.cells.tolist() == [[0, 2], [1, 2]] and list(item.cell_parts) == [0, 1]
     np.testing.assert_allclose(item.cell_colors, [[1, 0, 0], [0, 1, 0]])
+
+
+def test_edge_filled_mesh_draws_its_mesh_edges_with_their_colours():
+    sc = scene("""FillStyle ( Edges )
+        Container ( Mesh ( 4  0 0 0 1 0 0 1 1 0 0 1 0  1 0  4 0 1 2 3 )
+          Container ( MeshEdges ( 2  0 1  2 3 )
+            Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) ) Container ( AttributeSet ( ) DiffuseColor ( 0 1 0 ) ) ) )""")
+    item = sc.items[0]
+    assert item.kind == "lines" and item.cells.tolist() == [[0, 1], [2, 3]]
+    np.testing.assert_allclose(item.cell_colors, [[1, 0, 0], [0, 1, 0]])
+
+
+def test_screen_space_subdivision_follows_the_camera_distance():
+    cam = "Container ( ViewHints ( ) Container ( ViewAngleAspectCamera ( 0.8 1 ) CameraPlacement ( 0 0 {z} 0 0 0 0 1 0 ) ) ImageDimensions ( 400 400 ) )"
+    near = scene(cam.format(z=3) + " SubdivisionStyle ( ScreenSpace 10 ) Ellipsoid ( )").items[0]
+    far = scene(cam.format(z=30) + " SubdivisionStyle ( ScreenSpace 10 ) Ellipsoid ( )").items[0]
+    assert len(near.cells) > 4 * len(far.cells), "a nearby sphere needs more triangles for 10-pixel edges"
