@@ -134,11 +134,15 @@ def cmd_info(args) -> int:
         out.append(f"toc:       entry type {doc.toc.entry_type}, {doc.toc.chained} table(s)")
     if doc.trailing:
         out.append(f"trailing:  {len(doc.trailing):,} bytes after the last object (kept on binary save)")
-    bounds = document_bounds(doc)
+    from threedmf.model.scene import evaluate
+
+    world = evaluate(doc).bounds()  # what is drawn, transforms applied
+    bounds = world or document_bounds(doc)
     if bounds is not None:
         lo, hi = bounds
+        where = "world coordinates, as drawn" if world is not None else "object coordinates: nothing is drawn"
         out.append("bounds:    min (" + " ".join(f"{v:.6g}" for v in lo) + ")  max (" + " ".join(f"{v:.6g}" for v in hi) + ")"
-                   "  [object coordinates, transforms not applied]")
+                   f"  [{where}]")
     out.append("types:")
     width = max((len(k) for k in counts), default=0)
     for name, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])):
