@@ -14,8 +14,8 @@ from typing import Iterable
 import numpy as np
 
 from threedmf.model.catalogue import fourcc
-from threedmf.model.catalogue_data import CATALOGUE, CUSTOM_CODES
-from threedmf.model.document import FLAG_STREAM, Document
+from threedmf.model.catalogue_data import CUSTOM_CODES
+from threedmf.model.document import Document
 from threedmf.model.findings import WARNING, Finding
 from threedmf.model.layouts import choose_layout
 from threedmf.model.node import Node, Ref, UnknownNode

@@ -953,7 +953,6 @@ def _shortest_digits(x32: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     less, which two probes over all elements settle; the rest are bisected.
     Returns uint64 m without trailing zeros, q, and the number of digits of m.
     """
-    size = x32.size
     probe = _Probe(x32)
     # float32 gap 2**(E - 150) for biased exponent E (subnormals: E = 1)
     biased = np.maximum((x32.view(np.uint32) >> np.uint32(23)).astype(np.int16), 1)

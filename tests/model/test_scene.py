@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from threedmf.io import read_bytes
-from threedmf.model import CATALOGUE, Node, new
+from threedmf.model import new
 from threedmf.model.scene import evaluate
 from threedmf.model.scene.pixels import PixelError, decode_image
 from threedmf.model.scene.transforms import MATRIX_OF, apply
