@@ -100,8 +100,15 @@ class TextReader:
             raise self.fail("end of file inside an object (missing ')')", start)
         if data.find(b'"', start, close) < 0 and data.find(b"#", start, close) < 0 and data.find(b"(", start, close) < 0:
             return close
+        found = self._matching_close(start)
+        if found is None:
+            raise self.fail("end of file inside an object (missing ')')", start)
+        return found
+
+    def _matching_close(self, at: int) -> int | None:
+        """Offset of the ``)`` closing the scope that ``at`` is in, skipping strings, comments and nested pairs."""
         depth = 0
-        for m in LEAF_STOP_RE.finditer(text, start):
+        for m in LEAF_STOP_RE.finditer(self.text, at):
             tok = m.group()
             if tok == "(":
                 depth += 1
@@ -109,7 +116,7 @@ class TextReader:
                 if depth == 0:
                     return m.start()
                 depth -= 1
-        raise self.fail("end of file inside an object (missing ')')", start)
+        return None
 
     # -- entry point ------------------------------------------------------------------
     def read(self) -> Document:
@@ -231,16 +238,9 @@ class TextReader:
         return out
 
     def _skip_to_close(self, at: int) -> int:
-        depth = 0
-        for m in LEAF_STOP_RE.finditer(self.text, at):
-            tok = m.group()
-            if tok == "(":
-                depth += 1
-            elif tok == ")":
-                if depth == 0:
-                    return m.end()
-                depth -= 1
-        return self.n
+        """Just past the ``)`` closing the scope at ``at``, or the end of the file."""
+        found = self._matching_close(at)
+        return self.n if found is None else found + 1
 
     def _label(self, node: Node, label: str | None, start: int) -> None:
         if label:
