@@ -308,10 +308,11 @@ class History:
 
     def push(self, command: Command) -> Change:
         change = command.do(self.doc)
-        if self.done and self.done[-1].merge_key() is not None and len(self.done) > self.clean_index \
-                and self.done[-1].merge(command):
-            pass
-        else:
+        if self.clean_index > len(self.done):
+            self.clean_index = -1  # the saved state was undone and is now replaced: no longer reachable
+        merged = (self.done and self.done[-1].merge_key() is not None and len(self.done) > self.clean_index
+                  and self.done[-1].merge(command))
+        if not merged:
             self.done.append(command)
         self.undone.clear()
         self._notify(change)
@@ -337,7 +338,7 @@ class History:
 
     @property
     def is_clean(self) -> bool:
-        return len(self.done) == self.clean_index and not (self.undone and self.clean_index > len(self.done))
+        return len(self.done) == self.clean_index
 
     def set_clean(self) -> None:
         self.clean_index = len(self.done)

@@ -106,3 +106,19 @@ def test_set_fields_checks_names_and_is_atomic_for_textures():
     assert read_bytes(write_bytes(doc)).node_at("2")["width"] == 2
     history.undo()
     assert doc.node_at("2")["width"] == 1
+
+
+def test_clean_state_follows_undo_redo_and_is_lost_when_replaced():
+    doc, history = fresh()
+    history.push(SetField("1", "vertices", np.eye(3, dtype=np.float32)))
+    history.set_clean()
+    assert history.is_clean
+    history.undo()
+    assert not history.is_clean
+    history.redo()
+    assert history.is_clean
+    history.undo()
+    history.push(SetField("1", "vertices", np.zeros((3, 3), np.float32)))  # a different edit replaces the saved one
+    assert not history.is_clean
+    history.undo()
+    assert not history.is_clean, "the saved state cannot come back"
