@@ -12,6 +12,7 @@ done and undone strictly in stack order.
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable
 
@@ -81,6 +82,13 @@ class Command:
     def merge_key(self) -> tuple | None:
         """Commands with the same key may merge (a continuous drag of one control)."""
         return None
+
+    # The undo stack's entry points (bound methods it can call later).
+    def redo_change(self, doc: Document) -> Change:
+        return self.do(doc)
+
+    def undo_change(self, doc: Document) -> Change:
+        return self.undo(doc)
 
     def merge(self, other: "Command") -> bool:
         return False
@@ -279,6 +287,99 @@ class Wrap(Command):
         target[self.index:self.index + 1] = list(inner)
         inner[:] = []
         return Change(structure=[self.parent])
+
+
+class Batch(Command):
+    """Several commands done and undone as one step (an edit applied to every selected object).
+
+    Batches of the same commands from the same control merge, so dragging a
+    spin box with three objects selected is still one undo step.
+    """
+
+    def __init__(self, commands: Iterable[Command], text: str | None = None):
+        self.commands = list(commands)
+        self.text = text or (self.commands[0].text if self.commands else "edit")
+
+    def do(self, doc: Document) -> Change:
+        done: list[Command] = []
+        total = Change()
+        try:
+            for command in self.commands:
+                _merge_change(total, command.do(doc))
+                done.append(command)
+        except Exception:
+            for command in reversed(done):
+                command.undo(doc)
+            raise
+        return total
+
+    def undo(self, doc: Document) -> Change:
+        total = Change()
+        for command in reversed(self.commands):
+            _merge_change(total, command.undo(doc))
+        return total
+
+    def merge_key(self) -> tuple | None:
+        keys = tuple(c.merge_key() for c in self.commands)
+        return None if not keys or None in keys else ("batch",) + keys
+
+    def merge(self, other: Command) -> bool:
+        if not isinstance(other, Batch) or other.merge_key() is None or other.merge_key() != self.merge_key():
+            return False
+        return all(a.merge(b) for a, b in zip(self.commands, other.commands))
+
+
+def _merge_change(total: Change, part: Change) -> None:
+    total.fields.extend(p for p in part.fields if p not in total.fields)
+    total.structure.extend(p for p in part.structure if p not in total.structure)
+
+
+def clone(node: Node) -> Node:
+    """A deep copy for duplicate and paste: fields and subtree copied, a reference still names the same target."""
+    twin = object.__new__(type(node))
+    twin.__dict__.update(node.__dict__)
+    twin.fields = {k: copy.deepcopy(v) for k, v in node.fields.items()}
+    twin.children = [clone(c) for c in node.children]
+    if "members" in node.__dict__ and node.members is not None:
+        twin.members = [clone(m) for m in node.members]
+    if "ref_id" in node.__dict__ and not isinstance(node, Ref):
+        twin.ref_id = None  # the copy is a new object; the writer gives it an ID if something references it
+    return twin
+
+
+def duplicate(doc: Document, path: Path | str) -> Insert:
+    """Insert a copy of the object right after it."""
+    path = parse_path(path)
+    parent, slot, index = split_path(path)
+    return Insert(parent, slot, index + 1, clone(doc.node_at(path)), text="Duplicate")
+
+
+def paste(parent: Path | str, slot: str, index: int, nodes: Iterable[Node]) -> Insert:
+    return Insert(parent, slot, index, list(nodes), text="Paste")
+
+
+def replace_texture(path: Path | str, rgba) -> SetFields:
+    """Replace a PixmapTexture or MipmapTexture image with an RGBA array (rows top first)."""
+    from .scene.pixels import encode_image
+
+    fields = encode_image(rgba)
+    return _TextureFields(path, fields)
+
+
+class _TextureFields(SetFields):
+    def __init__(self, path, fields):
+        super().__init__(path, fields, text="Replace texture")
+
+    def do(self, doc: Document) -> Change:
+        node = _target(doc.node_at(self.path))
+        if node.type_name not in ("PixmapTexture", "MipmapTexture"):
+            raise CommandError(f"a {node.type_name} is not a texture")
+        new = dict(self.new)
+        if node.type_name == "MipmapTexture":
+            new.pop("pixelSize", None)
+            new.update(useMipmapping=False, offset=0)
+        self.new = new
+        return super().do(doc)
 
 
 def _target(node: Node) -> Node:

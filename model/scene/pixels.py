@@ -76,3 +76,21 @@ def decode_bitmap(node: Node, color: tuple[float, float, float]) -> np.ndarray:
     out[bits, :3] = np.clip(np.asarray(color) * 255, 0, 255).astype(np.uint8)
     out[bits, 3] = 255
     return out
+
+
+def encode_image(rgba: np.ndarray) -> dict:
+    """Fields of a big-endian ARGB32 (or RGB32 when fully opaque) pixmap holding ``rgba`` (top row first).
+
+    The inverse of :func:`decode_image` for textures replaced from a PNG or JPEG:
+    32-bit pixels are what every 3DMF reader decodes, whatever the original type.
+    """
+    rgba = np.asarray(rgba, np.uint8)
+    if rgba.ndim != 3 or rgba.shape[2] not in (3, 4) or rgba.shape[0] == 0 or rgba.shape[1] == 0:
+        raise PixelError(f"an image must be height x width x 3 or 4 bytes, not {rgba.shape}")
+    height, width = rgba.shape[:2]
+    opaque = rgba.shape[2] == 3 or bool((rgba[..., 3] == 255).all())
+    px = np.empty((height, width, 4), np.uint8)
+    px[..., 0] = 255 if rgba.shape[2] == 3 else rgba[..., 3]
+    px[..., 1:4] = rgba[..., :3]
+    return {"width": width, "height": height, "rowBytes": width * 4, "pixelSize": 32,
+            "pixelType": 0 if opaque else 1, "bitOrder": 0, "byteOrder": 0, "image": px.reshape(-1)}
