@@ -15,6 +15,8 @@ UV4 = "uMin:Float32=0 uMax:Float32=1 vMin:Float32=0 vMax:Float32=1"
 DISKLIKE = "majorRadius:Vector3D=1,0,0 minorRadius:Vector3D=0,1,0 origin:Point3D=0,0,0"
 SETLIST = "nObjects:Uns32 packing:Enum{{Packing}}=Exclude nIndices:Uns32 indices:{idx}[nIndices]"
 GEOMETRY_CHILDREN = ("AttributeSet",)
+# a display group's state and bounding box sit inside its BeginGroup, after the group object (§4.2)
+DISPLAY_GROUP_CHILDREN = ("DisplayGroupState", "DisplayGroupBBox")
 ELEMENT_CHILDREN = ("Apple Computer, Inc.:NameElement", "Apple Computer, Inc.:URLElement")
 
 
@@ -64,9 +66,9 @@ def _types() -> list[ObjectType]:
         T("Set", "set ", "structure", empty, note="Quesa plain element set"),
         # ---- groups (§4.2) ----
         T("Group", "grup", "group", empty, alt=("grop",)),
-        T("DisplayGroup", "dspg", "group", empty, aliases=("Display Group",)),
-        T("OrderedDisplayGroup", "ordg", "group", empty),
-        T("IOProxyDisplayGroup", "iopx", "group", empty),
+        T("DisplayGroup", "dspg", "group", empty, aliases=("Display Group",), children=DISPLAY_GROUP_CHILDREN),
+        T("OrderedDisplayGroup", "ordg", "group", empty, children=DISPLAY_GROUP_CHILDREN),
+        T("IOProxyDisplayGroup", "iopx", "group", empty, children=DISPLAY_GROUP_CHILDREN),
         T("LightGroup", "lghg", "group", empty),
         T("InfoGroup", "info", "group", empty),
         T("DisplayGroupState", "dgst", "group-state", L("state", "traversal:Flags{DisplayGroupState}=None")),
