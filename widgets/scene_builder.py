@@ -5,17 +5,33 @@ whole document and compares each draw item with the one it had at the same
 path: a changed transform earlier in a group moves every later sibling, and
 comparing results catches that without tracking dependencies.  Actors whose
 items are all unchanged are kept as they are.
+
+A change of material alone (a colour edit, the fill override) does not touch
+geometry: the actor keeps its polydata and normals and only gets a new
+vtkProperty (or, in a merged actor, new values in its per-cell colour array),
+so recolouring a million-triangle mesh costs no more than recolouring a box.
 """
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import vtk
-
 from threedmf.model.scene import DrawItem, Scene, evaluate
+from vtk.util.numpy_support import vtk_to_numpy
 
-from .scene_vtk import MERGE_BELOW, add_lights, apply_ambient, item_actor, look_of, marker_actor, merge_items
+from .scene_vtk import (
+    MERGE_BELOW,
+    add_lights,
+    apply_ambient,
+    item_actor,
+    item_property,
+    look_of,
+    marker_actor,
+    merge_items,
+)
 
 
 @dataclass
@@ -23,14 +39,31 @@ class _Built:
     actor: vtk.vtkProp
     paths: tuple  # the item paths it draws
     items: list[DrawItem] = field(default_factory=list)
+    indices: list[int] = field(default_factory=list)  # the values of the actor's ``item`` cell array, per item
+
+    def item_for(self, index: int) -> DrawItem | None:
+        """The item whose cells carry ``index`` in the ``item`` cell array."""
+        if len(self.indices) == 1:
+            return self.items[0] if self.indices[0] == index else None
+        pos = np.searchsorted(self.indices, index)  # indices of one group grow with scene order
+        if pos < len(self.indices) and self.indices[pos] == index:
+            return self.items[int(pos)]
+        return None
 
 
 class SceneBuilder:
-    def __init__(self, renderer: vtk.vtkRenderer, fill_override: int | None = None):
+    def __init__(self, renderer: vtk.vtkRenderer, fill_override: int | None = None,
+                 is_hidden: Callable[[tuple], bool] | None = None):
         self.renderer = renderer
         self.fill_override = fill_override
+        self.is_hidden = is_hidden  # view-only: items it accepts are not drawn
+        self.file_lights = True  # False: a headlight instead of the file's lights
         self.scene: Scene | None = None
         self.built: list[_Built] = []
+        self.last_rebuilt = 0  # actors built anew by the last update
+        self.last_restyled = 0  # actors that only got a new look (property or colour array)
+        self._lights: list[vtk.vtkLight] = []
+        self._light_items: list | None = None
 
     # -- building ---------------------------------------------------------------------------
     def build(self, doc) -> Scene:
@@ -43,42 +76,94 @@ class SceneBuilder:
         self.scene = scene
         for group in self._groups(scene):
             self._add(group)
-        add_lights(self.renderer, scene)
+        self._set_lights(scene)
+        self.last_rebuilt, self.last_restyled = len(self.built), 0
         return scene
 
     def update(self, doc) -> int:
-        """Re-evaluate ``doc``; rebuild the actors whose items differ. Returns how many actors were rebuilt."""
+        """Re-evaluate ``doc``; rebuild the actors whose items differ. Returns how many actors changed."""
         if self.scene is None:
             self.build(doc)
             return len(self.built)
-        new_scene = evaluate(doc)
+        return self.update_scene(evaluate(doc))
+
+    def update_scene(self, new_scene: Scene) -> int:
+        """Show ``new_scene``, keeping, restyling or rebuilding each actor. Returns rebuilt + restyled."""
         old = {b.paths: b for b in self.built}
         keep: list[_Built] = []
-        rebuilt = 0
+        rebuilt = restyled = 0
+        self.scene = new_scene  # apply_ambient reads the new scene's lights
+        if self._light_items != new_scene.lights:
+            self._set_lights(new_scene)
         for group in self._groups(new_scene):
             paths = tuple(item.path for _, item in group)
             previous = old.pop(paths, None)
-            if previous is not None and all(same_item(a, b) for a, (_, b) in zip(previous.items, group)):
-                keep.append(previous)
-                continue
             if previous is not None:
+                how = self._reuse(previous, group)
+                if how is not None:
+                    keep.append(previous)
+                    restyled += how
+                    continue
                 self.renderer.RemoveViewProp(previous.actor)
-            self.scene = new_scene
             keep.append(self._add(group, register=False))
             rebuilt += 1
         for gone in old.values():
             self.renderer.RemoveViewProp(gone.actor)
         self.built = keep
-        self.scene = new_scene
-        return rebuilt
+        self.last_rebuilt, self.last_restyled = rebuilt, restyled
+        return rebuilt + restyled
+
+    def refresh(self) -> int:
+        """Re-apply the view-only state (hidden items) to the current scene without re-evaluating."""
+        if self.scene is None:
+            return 0
+        return self.update_scene(self.scene)
+
+    def set_fill_override(self, fill: int | None) -> None:
+        """Draw everything filled (0), as edges (1) or points (2), or as the file says (None)."""
+        self.fill_override = fill
+        for b in self.built:
+            self._restyle(b)
+
+    def set_file_lights(self, on: bool) -> None:
+        """The file's lights (and ambient terms), or a plain headlight following the camera."""
+        self.file_lights = on
+        if self.scene is not None:
+            self._set_lights(self.scene)
+            for b in self.built:
+                self._restyle(b)
+
+    # -- queries -----------------------------------------------------------------------------
+    def built_for(self, actor) -> _Built | None:
+        for b in self.built:
+            if b.actor is actor:
+                return b
+        return None
+
+    def item_at(self, actor, cell_id: int) -> tuple[DrawItem, int] | None:
+        """(draw item, 3DMF part index) of cell ``cell_id`` of ``actor``, or None if it is not ours."""
+        b = self.built_for(actor)
+        if b is None or cell_id < 0 or not isinstance(actor, vtk.vtkActor):
+            return None
+        data = actor.GetMapper().GetInput().GetCellData()
+        items, parts = data.GetArray("item"), data.GetArray("part")
+        if items is None or cell_id >= items.GetNumberOfTuples():
+            return None
+        item = b.item_for(int(items.GetValue(cell_id)))
+        if item is None:
+            return None
+        return item, int(parts.GetValue(cell_id)) if parts is not None else -1
 
     # -- helpers ---------------------------------------------------------------------------------
     def _groups(self, scene: Scene) -> list[list[tuple[int, DrawItem]]]:
         """Items in actor-sized groups: large or textured items alone, small alike ones together."""
         singles: list[list[tuple[int, DrawItem]]] = []
         merged: dict[tuple, list[tuple[int, DrawItem]]] = {}
+        hidden = self.is_hidden
         for i, item in enumerate(scene.items):
             if len(item.points) == 0 or len(item.cells) == 0:
+                continue
+            if hidden is not None and hidden(item.path):
                 continue
             if item.image is None and len(item.cells) < MERGE_BELOW and item.texture is None:
                 merged.setdefault(look_of(item), []).append((i, item))
@@ -92,24 +177,100 @@ class SceneBuilder:
             actor = marker_actor(item) if item.image is not None else item_actor(item, i, self.fill_override)
         else:
             actor = item_actor(merge_items([it for _, it in group]), -1, self.fill_override, [i for i, _ in group])
-        apply_ambient(actor, self.scene, group[0][1].material.ambient)
+        self._ambient(actor, group[0][1])
         self.renderer.AddViewProp(actor)
-        built = _Built(actor, tuple(item.path for _, item in group), [item for _, item in group])
+        built = _Built(actor, tuple(item.path for _, item in group), [item for _, item in group], [i for i, _ in group])
         if register:
             self.built.append(built)
         return built
 
+    def _ambient(self, actor, first: DrawItem) -> None:
+        if self.file_lights:
+            apply_ambient(actor, self.scene, first.material.ambient)
+
+    def _reuse(self, previous: _Built, group: list[tuple[int, DrawItem]]) -> int | None:
+        """Keep ``previous`` for ``group`` if only looks changed: 0 = unchanged, 1 = restyled, None = rebuild."""
+        new = [item for _, item in group]
+        if all(same_item(a, b) for a, b in zip(previous.items, new)):
+            previous.items = new
+            return 0
+        if not all(same_geometry(a, b) for a, b in zip(previous.items, new)) or not isinstance(previous.actor, vtk.vtkActor):
+            return None
+        if len(new) > 1:  # a merged actor: diffuse colours live in its per-cell rgb array
+            recolour = [(k, b) for k, (a, b) in enumerate(zip(previous.items, new)) if a.material != b.material]
+            if any(not _diffuse_only(previous.items[k], b) for k, b in recolour):
+                return None
+            data = previous.actor.GetMapper().GetInput().GetCellData()
+            rgb, owner = data.GetArray("rgb"), data.GetArray("item")
+            if rgb is None or owner is None:
+                return None
+            rgb_np, owner_np = vtk_to_numpy(rgb), vtk_to_numpy(owner)
+            for k, b in recolour:
+                rgb_np[owner_np == previous.indices[k]] = np.clip(np.asarray(b.material.diffuse) * 255, 0, 255).astype(np.uint8)
+            rgb.Modified()
+        previous.items = new
+        self._restyle(previous)
+        return 1
+
+    def _restyle(self, b: _Built) -> None:
+        """A fresh property from the items' materials and the view's overrides (geometry untouched)."""
+        actor = b.actor
+        if not isinstance(actor, vtk.vtkActor):
+            return  # markers are images: nothing to restyle
+        first = b.items[0]
+        actor.SetProperty(item_property(first, self.fill_override, textured=actor.GetTexture() is not None))
+        self._ambient(actor, first)
+
+    def _set_lights(self, scene: Scene) -> None:
+        for light in self._lights:
+            self.renderer.RemoveLight(light)
+        before = _lights_of(self.renderer)
+        if self.file_lights:
+            add_lights(self.renderer, scene)
+            self._lights = [light for light in _lights_of(self.renderer) if light not in before]
+        else:
+            head = vtk.vtkLight()
+            head.SetLightTypeToHeadlight()
+            self.renderer.AddLight(head)
+            self.renderer.AutomaticLightCreationOff()
+            self._lights = [head]
+        self._light_items = list(scene.lights)
+
+
+def _lights_of(renderer: vtk.vtkRenderer) -> list[vtk.vtkLight]:
+    lights = renderer.GetLights()
+    lights.InitTraversal()
+    return [lights.GetNextItem() for _ in range(lights.GetNumberOfItems())]
+
+
+def _diffuse_only(a: DrawItem, b: DrawItem) -> bool:
+    """Whether two items differ at most in a diffuse colour that a merged actor keeps per cell."""
+    if a.cell_colors is not None or b.cell_colors is not None or a.point_colors is not None or b.point_colors is not None:
+        return False
+    return dataclasses.replace(a.material, diffuse=b.material.diffuse) == b.material
+
+
+_FLAGS = ("kind", "fill", "backfacing", "interpolation", "highlighted", "wrap", "image_offset")
+_ARRAYS = ("points", "cells", "cell_parts", "cell_colors", "point_colors", "normals", "uvs", "cell_opacity",
+           "point_opacity", "image", "uv_transform")
+
+
+def same_geometry(a: DrawItem, b: DrawItem) -> bool:
+    """Whether two draw items have the same polydata (everything but the material)."""
+    if a.texture is not b.texture:
+        return False
+    for name in _FLAGS:
+        if getattr(a, name) != getattr(b, name):
+            return False
+    for name in _ARRAYS:
+        x, y = getattr(a, name), getattr(b, name)
+        if x is y:
+            continue
+        if x is None or y is None or np.shape(x) != np.shape(y) or not np.array_equal(x, y):
+            return False
+    return True
+
 
 def same_item(a: DrawItem, b: DrawItem) -> bool:
     """Whether two draw items would give the same actor."""
-    if a.kind != b.kind or a.material != b.material or a.texture is not b.texture:
-        return False
-    for name in ("fill", "backfacing", "interpolation", "highlighted", "wrap", "image_offset"):
-        if getattr(a, name) != getattr(b, name):
-            return False
-    for name in ("points", "cells", "cell_parts", "cell_colors", "point_colors", "normals", "uvs", "cell_opacity",
-                 "point_opacity", "image", "uv_transform"):
-        x, y = getattr(a, name), getattr(b, name)
-        if (x is None) != (y is None) or (x is not None and not np.array_equal(x, y)):
-            return False
-    return True
+    return a.material == b.material and same_geometry(a, b)

@@ -13,8 +13,8 @@ import math
 import numpy as np
 import pyvista as pv
 import vtk
-
 from threedmf.model.scene import DrawItem, Scene
+from threedmf.model.scene.drawitem import CameraItem
 from threedmf.model.scene.pixels import PixelError, decode_image
 
 
@@ -67,7 +67,9 @@ def item_actor(item: DrawItem, index: int, fill_override: int | None = None, mem
         poly = pv.wrap(normals.GetOutput())
     mapper.SetInputData(poly)
     if "rgb" in poly.cell_data or "rgb" in poly.point_data:
-        mapper.SetScalarModeToUseCellData() if "rgb" in poly.cell_data else mapper.SetScalarModeToUsePointData()
+        # field-data modes: SelectColorArray is ignored by UseCellData, which would colour by the active
+        # scalars (the int ``item`` or ``part`` array, near black)
+        mapper.SetScalarModeToUseCellFieldData() if "rgb" in poly.cell_data else mapper.SetScalarModeToUsePointFieldData()
         mapper.SelectColorArray("rgb")
         mapper.SetColorModeToDirectScalars()
         mapper.ScalarVisibilityOn()
@@ -75,7 +77,31 @@ def item_actor(item: DrawItem, index: int, fill_override: int | None = None, mem
         mapper.ScalarVisibilityOff()
     actor = vtk.vtkActor()
     actor.SetMapper(mapper)
+    actor.SetProperty(item_property(item, fill_override))
     prop = actor.GetProperty()
+    if item.texture is not None and item.uvs is not None:
+        try:
+            image = decode_image(item.texture)
+        except (PixelError, KeyError, ValueError):
+            image = None
+        if image is not None:
+            # 3DMF images run top row first and v = 0 is the image's bottom row; pyvista takes
+            # arrays top row first too, so the rows go in as they are
+            texture = pv.Texture(np.ascontiguousarray(image))
+            texture.repeat = item.wrap[0] == 0
+            texture.interpolate = True
+            actor.SetTexture(texture)
+            prop.SetColor(1.0, 1.0, 1.0)
+    return actor
+
+
+def item_property(item: DrawItem, fill_override: int | None = None, textured: bool = False) -> vtk.vtkProperty:
+    """The look of an item's actor as a fresh vtkProperty.
+
+    Kept apart from the geometry so that a material edit (a colour, the fill override) can swap
+    the property of an existing actor without rebuilding its polydata and normals.
+    """
+    prop = vtk.vtkProperty()
     m = item.material
     prop.SetColor(*m.diffuse)
     prop.SetOpacity(m.opacity)
@@ -110,20 +136,9 @@ def item_actor(item: DrawItem, index: int, fill_override: int | None = None, mem
         prop.SetInterpolationToFlat()
     else:
         prop.SetInterpolationToGouraud()
-    if item.texture is not None and item.uvs is not None:
-        try:
-            image = decode_image(item.texture)
-        except (PixelError, KeyError, ValueError):
-            image = None
-        if image is not None:
-            # 3DMF images run top row first and v = 0 is the image's bottom row; pyvista takes
-            # arrays top row first too, so the rows go in as they are
-            texture = pv.Texture(np.ascontiguousarray(image))
-            texture.repeat = item.wrap[0] == 0
-            texture.interpolate = True
-            actor.SetTexture(texture)
-            prop.SetColor(1.0, 1.0, 1.0)
-    return actor
+    if textured:
+        prop.SetColor(1.0, 1.0, 1.0)  # the texture's own colours
+    return prop
 
 
 MERGE_BELOW = 2000  # items with fewer cells share actors (10k small objects would be 10k actors otherwise)
@@ -190,7 +205,7 @@ def apply_ambient(actor: vtk.vtkProp, scene: Scene, coefficient: float = 1.0) ->
             or actor.GetProperty().GetAmbient() > 0:  # emissive actors keep their own ambient term
         return
     strength, color = ambient
-    diffuse = np.asarray(actor.GetProperty().GetColor())
+    diffuse = np.asarray(actor.GetProperty().GetDiffuseColor())  # GetColor() blends in the specular colour
     actor.GetProperty().SetAmbient(strength * coefficient)
     actor.GetProperty().SetAmbientColor(*(np.asarray(color) * diffuse))
 
@@ -246,9 +261,11 @@ VIEWS = {
 }
 
 
-def set_camera(renderer: vtk.vtkRenderer, scene: Scene, view: str, width: int, height: int) -> None:
+def set_camera(renderer: vtk.vtkRenderer, scene: Scene, view: str, width: int, height: int,
+               camera: CameraItem | None = None) -> None:
+    """Point the renderer's camera: ``view`` "file" uses ``camera`` (default: the file's first one), else a VIEWS name."""
     cam = renderer.GetActiveCamera()
-    file_cam = scene.cameras[0] if scene.cameras else None
+    file_cam = camera if camera is not None else scene.cameras[0] if scene.cameras else None
     if view == "file" and file_cam is not None:
         cam.SetPosition(*file_cam.location)
         cam.SetFocalPoint(*file_cam.point_of_interest)

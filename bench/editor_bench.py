@@ -1,0 +1,257 @@
+"""Editor responsiveness benchmark (not part of the test suite).
+
+    xvfb-run -a -s "-screen 0 1920x1080x24 -nolisten tcp" .venv/bin/python bench/editor_bench.py [--quick]
+
+A synthetic TriMesh of 1M triangles (numpy, in memory) is opened in a
+SceneView inside a shown window (1280x800 viewport, multisampling off), then:
+
+(a) a DiffuseColor edit pushed through the session until its frame has been
+    rendered (target <= 200 ms);
+(b) selecting the TriMesh until the highlighted frame has been rendered
+    (target <= 100 ms);
+(c) opening a file of 100k small objects through the editor's background
+    Loader while a 10 ms heartbeat timer runs: the longest event-loop stall
+    and the time to the first frame (``bench_open_many``; skipped with
+    ``--quick`` or when ``threedmf.editor.loader`` is missing).
+
+Each timing is the median of several runs, printed with ratios against
+baselines measured in the same run: the view's own frame (a bare render of
+the unchanged scene) and a bare VTK off-screen render of the same mesh.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.environ.setdefault("QT_API", "pyside6")
+
+WIDTH, HEIGHT = 1280, 800
+
+
+def sphere_trimesh(n_tri: int):
+    """A TriMesh node of about ``n_tri`` triangles on a unit sphere, with a DiffuseColor attribute set."""
+    from threedmf.model import CATALOGUE, Node, new
+
+    side = int(np.sqrt(n_tri / 2)) + 1
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, side), np.linspace(0.1, np.pi - 0.1, side), indexing="ij")
+    pts = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)], -1).reshape(-1, 3).astype(np.float32)
+    r, c = np.meshgrid(np.arange(side - 1), np.arange(side - 1), indexing="ij")
+    a = (r * side + c).reshape(-1)
+    tris = np.concatenate([np.stack([a, a + side, a + 1], 1), np.stack([a + 1, a + side, a + side + 1], 1)])[:n_tri]
+    mesh = new("TriMesh", numTriangles=len(tris), numPoints=len(pts), triangles=tris.astype(np.uint32), points=pts,
+               bBoxMin=(-1.0, -1.0, -1.0), bBoxMax=(1.0, 1.0, 1.0))
+    mesh.children.append(Node(CATALOGUE["AttributeSet"], {}, [new("DiffuseColor", diffuseColor=(0.8, 0.3, 0.2))]))
+    return mesh
+
+
+def wait_frame(app, view, timeout: float = 10.0) -> None:
+    """Spin the event loop until the view has rendered one more frame."""
+    start = view.frames
+    deadline = time.perf_counter() + timeout
+    while view.frames == start:
+        app.processEvents()
+        if time.perf_counter() > deadline:
+            raise RuntimeError("no frame rendered")
+
+
+def median_ms(samples: list[float]) -> float:
+    return statistics.median(samples) * 1000
+
+
+def verdict(ms: float, target: float) -> str:
+    return "MET" if ms <= target else "MISSED"
+
+
+def bare_vtk_frame(item, runs: int) -> float:
+    """Median off-screen render of the same triangles handed straight to VTK (normals as the view has them)."""
+    import pyvista as pv
+    import vtk
+
+    poly = pv.PolyData.from_regular_faces(np.ascontiguousarray(item.points, np.float32), np.ascontiguousarray(item.cells))
+    normals = vtk.vtkPolyDataNormals()
+    normals.SetInputData(poly)
+    normals.Update()
+    mapper = vtk.vtkPolyDataMapper()
+    mapper.SetInputData(normals.GetOutput())
+    actor = vtk.vtkActor()
+    actor.SetMapper(mapper)
+    renderer = vtk.vtkRenderer()
+    renderer.AddActor(actor)
+    win = vtk.vtkRenderWindow()
+    win.SetOffScreenRendering(1)
+    win.SetMultiSamples(0)
+    win.AddRenderer(renderer)
+    win.SetSize(WIDTH, HEIGHT)
+    renderer.ResetCamera()
+    win.Render()
+    times = []
+    for i in range(runs):
+        actor.GetProperty().SetColor(i % 2, 0.5, 0.5)
+        t = time.perf_counter()
+        win.Render()
+        times.append(time.perf_counter() - t)
+    win.Finalize()
+    return median_ms(times)
+
+
+def bench_trimesh(app, n_tri: int, runs: int) -> None:
+    from PySide6.QtWidgets import QMainWindow
+    from threedmf.editor.session import Session
+    from threedmf.model import Document
+    from threedmf.model.commands import SetField
+    from threedmf.model.scene import evaluate
+    from threedmf.widgets.scene_view import SceneView
+
+    doc = Document(roots=[sphere_trimesh(n_tri)])
+    t = time.perf_counter()
+    scene = evaluate(doc)
+    evaluate_ms = (time.perf_counter() - t) * 1000
+    n = len(scene.items[0].cells)
+
+    session = Session(doc)
+    window = QMainWindow()
+    t = time.perf_counter()
+    view = SceneView(session)
+    window.setCentralWidget(view)
+    window.show()
+    view.plotter.setFixedSize(WIDTH, HEIGHT)
+    for _ in range(20):
+        app.processEvents()
+    view.render_now()
+    open_ms = (time.perf_counter() - t) * 1000
+    print(f"TriMesh {n:,} triangles in a {view.plotter.width()}x{view.plotter.height()} viewport: "
+          f"open + first frame {open_ms:.0f} ms; evaluate() alone {evaluate_ms:.0f} ms")
+
+    # baselines: the view's own frame, and a bare VTK render of the same mesh
+    frames = []
+    for _ in range(runs):
+        t = time.perf_counter()
+        view.plotter.render_window.Render()
+        frames.append(time.perf_counter() - t)
+    frame_ms = median_ms(frames)
+    bare_ms = bare_vtk_frame(scene.items[0], runs)
+    print(f"  baselines: view frame {frame_ms:.0f} ms, bare VTK off-screen frame {bare_ms:.0f} ms")
+
+    # (a) colour edit -> frame
+    colour = ("0", "c0", "c0")
+    edits, updates, restyled = [], [], []
+    for i in range(runs):
+        rgb = (0.2 + 0.6 * (i % 2), 0.4, 0.9 - 0.6 * (i % 2))
+        t = time.perf_counter()
+        session.push(SetField(colour, "diffuseColor", rgb, control="bench"))
+        wait_frame(app, view)
+        edits.append(time.perf_counter() - t)
+        updates.append(view.last_update_ms / 1000)
+        restyled.append(view.builder.last_restyled == 1 and view.builder.last_rebuilt == 0)
+    edit_ms = median_ms(edits)
+    print(f"  (a) DiffuseColor edit -> frame: {edit_ms:.0f} ms (target <= 200 ms: {verdict(edit_ms, 200)}); "
+          f"scene update {median_ms(updates):.0f} ms of it; {edit_ms / frame_ms:.2f}x the view frame, "
+          f"{edit_ms / bare_ms:.2f}x the bare VTK frame; fast path (property swap, no rebuild) every time: {all(restyled)}")
+
+    # (b) select -> highlighted frame
+    selects, highlights = [], []
+    for _ in range(runs):
+        if session.selection.paths:
+            session.select([])
+            wait_frame(app, view)
+        t = time.perf_counter()
+        session.select([("0",)])
+        wait_frame(app, view)
+        selects.append(time.perf_counter() - t)
+        highlights.append(view.highlight.last_ms / 1000)
+    select_ms = median_ms(selects)
+    print(f"  (b) select -> highlighted frame: {select_ms:.0f} ms (target <= 100 ms: {verdict(select_ms, 100)}); "
+          f"highlight build {median_ms(highlights):.1f} ms of it ({'outline + tint' if view.highlight.outlined else 'wireframe'}); "
+          f"{select_ms / frame_ms:.2f}x the view frame, {select_ms / bare_ms:.2f}x the bare VTK frame")
+    view.shutdown()
+    window.close()
+
+
+def bench_open_many(app, n_objects: int) -> None:
+    """(c) Open a file of ``n_objects`` small objects as the editor does: background Loader, then the view.
+
+    Reports the longest gap between 10 ms heartbeat ticks (an event-loop stall) while reading in the
+    background, and while the view builds the new document, and the time to the first frame.
+    """
+    try:
+        from threedmf.editor.loader import Loader
+    except ImportError:
+        print("  (c) not measured: threedmf.editor.loader is missing")
+        return
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QMainWindow
+    from threedmf.editor.session import Session
+    from threedmf.widgets.scene_view import SceneView
+
+    from bench.render_bench import make_many_objects
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "many.3dmf"
+        make_many_objects(path, n_objects)
+        session = Session()
+        window = QMainWindow()
+        view = SceneView(session)
+        window.setCentralWidget(view)
+        window.show()
+        view.plotter.setFixedSize(WIDTH, HEIGHT)
+        for _ in range(20):
+            app.processEvents()
+        ticks: list[float] = []
+        heartbeat = QTimer()
+        heartbeat.setInterval(10)
+        heartbeat.timeout.connect(lambda: ticks.append(time.perf_counter()))
+        loader = Loader()
+        got: dict = {}
+        loader.finished.connect(lambda doc: got.setdefault("doc", (doc, time.perf_counter())))
+        heartbeat.start()
+        t0 = time.perf_counter()
+        loader.load(str(path))
+        while "doc" not in got:
+            app.processEvents()
+            if time.perf_counter() - t0 > 300:
+                raise RuntimeError("loading did not finish")
+        doc, t_loaded = got["doc"]
+        read_stall = max(np.diff([t0] + [t for t in ticks if t <= t_loaded]), default=0.0) * 1000
+        frames = view.frames
+        session.set_document(doc)
+        while view.frames == frames:
+            app.processEvents()
+        t_frame = time.perf_counter()
+        for _ in range(5):
+            app.processEvents()
+        heartbeat.stop()
+        after = [t for t in ticks if t > t_loaded] + [time.perf_counter()]
+        build_stall = max(np.diff([t_loaded] + after), default=0.0) * 1000
+        print(f"  (c) {n_objects:,} objects: read in the background {t_loaded - t0:.2f} s (longest stall "
+              f"{read_stall:.0f} ms), first frame {t_frame - t0:.2f} s after starting; the view's rebuild "
+              f"stalls the event loop {build_stall:.0f} ms ({len(view.builder.built)} actors)")
+        loader.wait()
+        view.shutdown()
+        window.close()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="100k triangles, 3 runs, no 100k-object file")
+    parser.add_argument("--runs", type=int, default=7)
+    args = parser.parse_args()
+    from PySide6.QtWidgets import QApplication
+
+    app = QApplication.instance() or QApplication(sys.argv)
+    runs = 3 if args.quick else args.runs
+    bench_trimesh(app, 100_000 if args.quick else 1_000_000, runs)
+    if not args.quick:
+        bench_open_many(app, 100_000)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,415 @@
+"""The 3D view: the session's document drawn with VTK, its selection highlighted, picked by clicking.
+
+The view owns no model state.  It reads ``session.doc`` and answers the
+session's signals: ``changed`` re-evaluates and rebuilds only the actors that
+differ (a colour edit swaps a vtkProperty, see SceneBuilder), ``replaced``
+rebuilds everything and resets the camera, ``visibility_changed`` drops hidden
+items, ``selection_changed`` redraws the highlight.  Work arriving in one
+event-loop turn (a spin-box drag) is done once, in a zero-delay timer, and
+followed by exactly one synchronous VTK render.
+
+Shortcuts (active while the view has focus): Home or A fit all, F fit the
+selection, 1-7 front/back/left/right/top/bottom/iso, 0 the file's first
+camera, O orthographic on/off, Ctrl++ / Ctrl+- zoom (the standard zoom keys).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import vtk
+from PySide6.QtCore import QEvent, QObject, QPoint, Qt, QTimer, Signal
+from PySide6.QtGui import QAction, QActionGroup, QKeySequence
+from PySide6.QtWidgets import QMenu, QToolBar, QVBoxLayout, QWidget
+from pyvistaqt import QtInteractor
+from threedmf.model.selection import PartRef
+
+from .highlight import SelectionHighlight
+from .offscreen import DEFAULT_BACKGROUND
+from .scene_builder import SceneBuilder
+from .scene_vtk import VIEWS, numpy_image, set_camera
+
+CLICK_SLOP = 4  # pixels a press may travel and still be a click (more is a camera drag)
+VIEW_KEYS = {"front": "1", "back": "2", "left": "3", "right": "4", "top": "5", "bottom": "6", "iso": "7"}
+FILLS = [("As in file", None), ("Filled", 0), ("Edges", 1), ("Points", 2)]
+PART_KIND = {"triangles": "face", "lines": "edge", "points": "vertex"}
+
+
+class SceneView(QWidget):
+    rendered = Signal()  # after every frame the view renders (the bench waits on it)
+
+    def __init__(self, session, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.setObjectName("sceneView")
+        self.session = session
+        # polygon offset lets the highlight's lines win over the surface they lie on (VTK's default is off)
+        vtk.vtkMapper.SetResolveCoincidentTopologyToPolygonOffset()
+        self.plotter = QtInteractor(self, multi_samples=0, auto_update=False, lighting="none")
+        self.plotter.setObjectName("sceneViewport")
+        self.renderer = self.plotter.renderer
+        self.builder = SceneBuilder(self.renderer, is_hidden=session.is_hidden)
+        self.highlight = SelectionHighlight(self.renderer, self.builder)
+        self.frames = 0
+        self.last_update_ms = 0.0
+        self._pending: str | None = None  # None, "update", "visibility" or "full"
+        self._timer = QTimer(self)
+        self._timer.setSingleShot(True)
+        self._timer.setInterval(0)
+        self._timer.timeout.connect(self._flush)
+        self._press: tuple[QPoint, Qt.KeyboardModifier] | None = None
+        self._ortho = False
+        self._camera_index: int | None = None
+
+        self.toolbar = QToolBar("View", self)
+        self.toolbar.setObjectName("sceneViewToolbar")
+        self._make_actions()
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.setSpacing(0)
+        layout.addWidget(self.toolbar)
+        layout.addWidget(self.plotter, 1)
+        self.plotter.installEventFilter(self)
+
+        session.changed.connect(lambda change: self._request("update"))
+        session.replaced.connect(lambda: self._request("full"))
+        session.visibility_changed.connect(lambda: self._request("visibility"))
+        session.selection_changed.connect(self._on_selection)
+        self._rebuild()
+
+    # -- actions ---------------------------------------------------------------------------
+    def _action(self, text: str, slot, shortcuts=(), checkable: bool = False, name: str = "") -> QAction:
+        action = QAction(text, self)
+        action.setObjectName(name or "view_" + text.lower().replace(" ", "_"))
+        if shortcuts:
+            action.setShortcuts([QKeySequence(s) for s in shortcuts])
+            action.setShortcutContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
+        action.setCheckable(checkable)
+        (action.toggled if checkable else action.triggered).connect(slot)
+        self.addAction(action)
+        return action
+
+    def _make_actions(self) -> None:
+        self.fit_all_action = self._action("Fit All", self.fit_all, ["Home", "A"])
+        self.fit_selection_action = self._action("Fit Selection", self.fit_selection, ["F"])
+        self.view_actions = {name: self._action(name.capitalize(), lambda _=False, n=name: self.set_view(n), [key],
+                                                name=f"view_{name}") for name, key in VIEW_KEYS.items()}
+        self.ortho_action = self._action("Orthographic", self.set_orthographic, ["O"], checkable=True)
+        self.zoom_in_action = self._action("Zoom In", lambda: self.zoom(1.25), [QKeySequence.StandardKey.ZoomIn])
+        self.zoom_out_action = self._action("Zoom Out", lambda: self.zoom(0.8), [QKeySequence.StandardKey.ZoomOut])
+        self.camera_menu = QMenu("Camera", self)
+        self.camera_menu.setObjectName("viewCameraMenu")
+        self.camera_action = self.camera_menu.menuAction()
+        self.camera_action.setObjectName("view_cameras")
+        self._camera_group = QActionGroup(self)
+        self.first_camera_action = self._action("File Camera", lambda: self.use_camera(0), ["0"], name="view_file_camera")
+        self.fill_menu = QMenu("Fill", self)
+        self.fill_menu.setObjectName("viewFillMenu")
+        self.fill_action = self.fill_menu.menuAction()
+        self.fill_action.setObjectName("view_fill")
+        fills = QActionGroup(self)
+        self.fill_actions = {}
+        for text, value in FILLS:
+            action = QAction(text, self, checkable=True)
+            action.setObjectName(f"view_fill_{text.split()[-1].lower()}")
+            action.setChecked(value is None)
+            action.triggered.connect(lambda _=False, v=value: self.set_fill_override(v))
+            fills.addAction(action)
+            self.fill_menu.addAction(action)
+            self.fill_actions[value] = action
+        self.headlight_action = self._action("Headlight", lambda on: self.set_file_lights(not on), checkable=True)
+        self.axes_action = self._action("Axes", self.set_axes_visible, checkable=True)
+        for action in self.actions_list():
+            self.toolbar.addAction(action)
+
+    def actions_list(self) -> list[QAction]:
+        """The view's actions in menu order (Camera and Fill carry submenus); a window may add them to a menu."""
+        return [self.fit_all_action, self.fit_selection_action, *self.view_actions.values(), self.ortho_action,
+                self.zoom_in_action, self.zoom_out_action, self.camera_action, self.first_camera_action,
+                self.fill_action, self.headlight_action, self.axes_action]
+
+    # -- session signals -------------------------------------------------------------------
+    def _request(self, what: str) -> None:
+        rank = {None: 0, "visibility": 1, "update": 2, "full": 3}
+        if rank[what] > rank[self._pending]:
+            self._pending = what
+        self._timer.start()
+
+    def _on_selection(self, added, removed) -> None:
+        self.highlight.show(self.session.selection.paths)
+        self._timer.start()
+
+    def _flush(self) -> None:
+        """Do the pending scene work, then render one frame."""
+        self._timer.stop()
+        pending, self._pending = self._pending, None
+        t0 = time.perf_counter()
+        if pending == "full":
+            self._rebuild()
+            return
+        if pending == "update":
+            self.builder.update(self.session.doc)
+            self._refresh_cameras()
+        elif pending == "visibility":
+            self.builder.refresh()
+        if pending is not None:
+            self.highlight.show(self.session.selection.paths)
+        self.last_update_ms = (time.perf_counter() - t0) * 1000
+        self._render()
+
+    def _rebuild(self) -> None:
+        scene = self.builder.build(self.session.doc)
+        color = scene.clear_color[1:4] if scene.clear_color is not None else DEFAULT_BACKGROUND
+        self.renderer.SetBackground(*color)
+        self.highlight.show(self.session.selection.paths)
+        self._refresh_cameras()
+        if scene.cameras:
+            self.use_camera(0, render=False)
+        else:
+            self._ortho = False
+            self._sync_check(self.ortho_action, False)
+            self.set_view("iso", render=False)
+        self._render()
+
+    def _render(self) -> None:
+        self.renderer.ResetCameraClippingRange()
+        self.plotter.render_window.Render()
+        self.frames += 1
+        self.rendered.emit()
+
+    # -- rendering for tests and benches ---------------------------------------------------
+    def render_now(self) -> None:
+        """Finish any pending scene work and render synchronously."""
+        if self._pending is not None or self._timer.isActive():
+            self._flush()
+        else:
+            self._render()
+
+    def grab_array(self) -> np.ndarray:
+        """The rendered frame as (height, width, 3) uint8, top row first, in device pixels."""
+        self.plotter.render_window.MakeCurrent()
+        return numpy_image(self.plotter.render_window)
+
+    def pixel_at(self, x: int, y: int) -> tuple[int, int, int]:
+        """Colour at widget point (x, y) of the viewport (``self.plotter`` coordinates)."""
+        img = self.grab_array()
+        dpr = self.plotter.devicePixelRatioF()
+        return tuple(int(v) for v in img[min(int(y * dpr), img.shape[0] - 1), min(int(x * dpr), img.shape[1] - 1)])
+
+    def display_to_widget(self, x: float, y: float) -> QPoint:
+        """A VTK display point (origin bottom left, device pixels) as a viewport widget point."""
+        dpr = self.plotter.devicePixelRatioF()
+        return QPoint(round(x / dpr), round(self.plotter.height() - 1 - y / dpr))
+
+    def world_to_widget(self, point) -> QPoint:
+        """Where a world point is drawn, as a viewport widget point."""
+        coord = vtk.vtkCoordinate()
+        coord.SetCoordinateSystemToWorld()
+        coord.SetValue(*map(float, point))
+        x, y = coord.GetComputedDoubleDisplayValue(self.renderer)
+        return self.display_to_widget(x, y)
+
+    # -- picking ------------------------------------------------------------------------------
+    def pick(self, x: int, y: int):
+        """(draw item, PartRef) under viewport widget point (x, y), or None over empty space."""
+        dpr = self.plotter.devicePixelRatioF()
+        picker = vtk.vtkCellPicker()
+        picker.SetTolerance(0.003)
+        if not picker.Pick(x * dpr, (self.plotter.height() - 1 - y) * dpr, 0, self.renderer):
+            return None
+        found = self.builder.item_at(picker.GetActor(), picker.GetCellId())
+        if found is None:
+            return None
+        item, part = found
+        return item, PartRef(item.path, PART_KIND.get(item.kind, "face"), part)
+
+    def pick_path(self, x: int, y: int):
+        """The path of the object drawn at viewport widget point (x, y), or None."""
+        found = self.pick(x, y)
+        return None if found is None else found[0].path
+
+    def click(self, x: int, y: int, modifiers=Qt.KeyboardModifier.NoModifier) -> None:
+        """What a click does: select what is under it; Ctrl toggles it, Shift adds it; empty space clears."""
+        found = self.pick(x, y)
+        selection = self.session.selection
+        ctrl = bool(modifiers & Qt.KeyboardModifier.ControlModifier)
+        shift = bool(modifiers & Qt.KeyboardModifier.ShiftModifier)
+        if found is None:
+            if not (ctrl or shift):
+                self.session.select([])
+            return
+        item, part = found
+        if ctrl:
+            selection.toggle(item.path)
+        elif shift:
+            selection.add([item.path])
+        else:
+            self.session.select([item.path], part)
+
+    def eventFilter(self, obj: QObject, event: QEvent) -> bool:
+        kind = event.type()
+        if obj is self.plotter:
+            if kind == QEvent.Type.MouseButtonPress and event.button() == Qt.MouseButton.LeftButton:
+                self._press = (event.position().toPoint(), event.modifiers())
+            elif kind == QEvent.Type.MouseButtonRelease and event.button() == Qt.MouseButton.LeftButton and self._press:
+                start, modifiers = self._press
+                self._press = None
+                end = event.position().toPoint()
+                if (end - start).manhattanLength() <= CLICK_SLOP:
+                    self.click(end.x(), end.y(), modifiers)
+            elif kind in (QEvent.Type.KeyPress, QEvent.Type.KeyRelease):
+                # VTK's and pyvista's own keys ('q' closes, 'w' wireframes everything, '3' stereo) bypass
+                # the session; the view's keys are QActions, which Qt handles before this event
+                return True
+        return super().eventFilter(obj, event)
+
+    # -- camera ------------------------------------------------------------------------------
+    def _camera_reset(self) -> vtk.vtkCamera:
+        """Undo what a file camera set that our own views do not (window centre, angle, zoom)."""
+        cam = self.renderer.GetActiveCamera()
+        cam.SetWindowCenter(0.0, 0.0)
+        cam.SetViewAngle(30.0)
+        cam.SetUseHorizontalViewAngle(False)
+        cam.SetParallelProjection(self._ortho)
+        return cam
+
+    def set_view(self, name: str, render: bool = True) -> None:
+        """Look at everything from one of VIEWS (front, back, left, right, top, bottom, iso)."""
+        if name not in VIEWS:
+            raise ValueError(f"no view {name!r}; one of {', '.join(VIEWS)}")
+        self._camera_reset()
+        self._camera_index = None
+        self._check_camera(None)
+        set_camera(self.renderer, self.builder.scene, name, self.plotter.width(), self.plotter.height())
+        if render:
+            self._render()
+
+    def fit_all(self) -> None:
+        self.renderer.ResetCamera()
+        self._render()
+
+    def fit_selection(self) -> None:
+        """Frame the selected objects (everything when nothing is selected)."""
+        bounds = self.highlight.bounds()
+        if bounds is None:
+            self.fit_all()
+            return
+        lo, hi = bounds
+        self.renderer.ResetCamera(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2])
+        self._render()
+
+    def zoom(self, factor: float) -> None:
+        cam = self.renderer.GetActiveCamera()
+        if cam.GetParallelProjection():
+            cam.SetParallelScale(cam.GetParallelScale() / factor)
+        else:
+            cam.Dolly(factor)
+        self._render()
+
+    def set_orthographic(self, on: bool) -> None:
+        """Parallel projection keeping what is in view about the same size."""
+        on = bool(on)
+        cam = self.renderer.GetActiveCamera()
+        if on and not cam.GetParallelProjection():
+            cam.SetParallelScale(cam.GetDistance() * math.tan(math.radians(cam.GetViewAngle()) / 2))
+        self._ortho = on
+        cam.SetParallelProjection(on)
+        if self.ortho_action.isChecked() != on:
+            self.ortho_action.blockSignals(True)
+            self.ortho_action.setChecked(on)
+            self.ortho_action.blockSignals(False)
+        self._render()
+
+    def cameras(self) -> list:
+        """The cameras stored in the file (CameraItem), in file order."""
+        return list(self.builder.scene.cameras) if self.builder.scene is not None else []
+
+    def use_camera(self, index: int, render: bool = True) -> None:
+        """Look through the file's camera number ``index``."""
+        cams = self.cameras()
+        if not 0 <= index < len(cams):
+            return
+        self._camera_reset()
+        set_camera(self.renderer, self.builder.scene, "file", self.plotter.width(), self.plotter.height(), cams[index])
+        self._camera_index = index
+        self._ortho = bool(self.renderer.GetActiveCamera().GetParallelProjection())
+        self.ortho_action.blockSignals(True)
+        self.ortho_action.setChecked(self._ortho)
+        self.ortho_action.blockSignals(False)
+        self._check_camera(index)
+        if render:
+            self._render()
+
+    @staticmethod
+    def _sync_check(action: QAction, on: bool) -> None:
+        """Show a state on a checkable action without running its slot again."""
+        if action.isChecked() != on:
+            action.blockSignals(True)
+            action.setChecked(on)
+            action.blockSignals(False)
+
+    def _refresh_cameras(self) -> None:
+        cams = self.cameras()
+        if len(self.camera_menu.actions()) == len(cams) and all(
+                a.data() == i for i, a in enumerate(self.camera_menu.actions())):
+            return
+        self.camera_menu.clear()
+        for action in self._camera_group.actions():
+            self._camera_group.removeAction(action)
+        for i, cam in enumerate(cams):
+            where = "/".join(cam.path) or "?"
+            action = QAction(f"{i + 1}: {cam.kind} camera at {where}", self, checkable=True)
+            action.setData(i)
+            action.triggered.connect(lambda _=False, n=i: self.use_camera(n))
+            self._camera_group.addAction(action)
+            self.camera_menu.addAction(action)
+        self.camera_action.setEnabled(bool(cams))
+        self.first_camera_action.setEnabled(bool(cams))
+
+    def _check_camera(self, index: int | None) -> None:
+        for action in self.camera_menu.actions():
+            action.setChecked(action.data() == index)
+
+    # -- display options -------------------------------------------------------------------
+    def set_fill_override(self, fill: int | None) -> None:
+        """Draw everything filled (0), as edges (1), as points (2), or as the file says (None)."""
+        self.builder.set_fill_override(fill)
+        self.highlight.refresh()
+        self.fill_actions[fill].setChecked(True)
+        self._render()
+
+    def set_file_lights(self, on: bool) -> None:
+        """The file's lights, or (False) a headlight that follows the camera."""
+        self.builder.set_file_lights(bool(on))
+        self.highlight.refresh()
+        if self.headlight_action.isChecked() == bool(on):
+            self.headlight_action.blockSignals(True)
+            self.headlight_action.setChecked(not on)
+            self.headlight_action.blockSignals(False)
+        self._render()
+
+    def set_axes_visible(self, on: bool) -> None:
+        """The orientation axes in the lower-left corner."""
+        if on:
+            self.plotter.show_axes()
+        else:
+            self.plotter.hide_axes()
+        if self.axes_action.isChecked() != bool(on):
+            self.axes_action.blockSignals(True)
+            self.axes_action.setChecked(bool(on))
+            self.axes_action.blockSignals(False)
+        self._render()
+
+    def axes_visible(self) -> bool:
+        widget = getattr(self.renderer, "axes_widget", None)
+        return bool(widget is not None and widget.GetEnabled())
+
+    # -- teardown ----------------------------------------------------------------------------
+    def closeEvent(self, event) -> None:
+        self.shutdown()
+        super().closeEvent(event)
+
+    def shutdown(self) -> None:
+        """Release the OpenGL resources (call before the widget goes away)."""
+        self._timer.stop()
+        self.plotter.close()
