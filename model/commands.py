@@ -226,36 +226,62 @@ class Delete(Command):
 
 
 class Move(Command):
-    """Move an object to another place (reordering or reparenting); illegal children are refused."""
+    """Move an object to another place (reordering or reparenting); illegal children are refused.
+
+    ``index`` is the position in the destination list as it is once the
+    object has left its old place.  Both lists are resolved before anything
+    changes, so a destination whose path shifts when the object leaves (a
+    later sibling's subtree) is still found, and a refused move changes nothing.
+    """
 
     def __init__(self, path: Path | str, new_parent: Path | str, slot: str, index: int, text: str = "Move"):
         self.path = parse_path(path)
         self.src = split_path(self.path)
         self.dst = (parse_path(new_parent), slot, index)
         self.text = text
+        self._lists: tuple[list[Node], list[Node]] | None = None
 
     def do(self, doc: Document) -> Change:
         parent, slot, index = self.src
-        node = _slot(doc, parent, slot)[index]
         new_parent, new_slot, new_index = self.dst
+        source = _slot(doc, parent, slot)
+        if not 0 <= index < len(source):
+            raise CommandError(f"nothing at {'/'.join(self.path)}")
+        node = source[index]
         if new_parent[:len(self.path)] == self.path:
             raise CommandError("an object cannot be moved into itself")
+        target = _slot(doc, new_parent, new_slot)
         if new_slot == "children":
             check_child(_target(doc.node_at(new_parent)), node)
-        del _slot(doc, parent, slot)[index]
-        target = _slot(doc, new_parent, new_slot)
-        if not 0 <= new_index <= len(target):
-            _slot(doc, parent, slot).insert(index, node)
-            raise CommandError(f"position {new_index} is outside 0..{len(target)}")
+        room = len(target) - (1 if target is source else 0)
+        if not 0 <= new_index <= room:
+            raise CommandError(f"position {new_index} is outside 0..{room}")
+        del source[index]
         target.insert(new_index, node)
-        return Change(structure=[parent, new_parent])
+        self._lists = (source, target)
+        return self._change()
 
     def undo(self, doc: Document) -> Change:
-        new_parent, new_slot, new_index = self.dst
-        node = _slot(doc, new_parent, new_slot).pop(new_index)
+        source, target = self._lists
+        node = target.pop(self.dst[2])
+        source.insert(self.src[2], node)
+        return self._change()
+
+    def _change(self) -> Change:
         parent, slot, index = self.src
-        _slot(doc, parent, slot).insert(index, node)
-        return Change(structure=[parent, new_parent])
+        if _shifted_by_removal(parent, slot, index, self.dst[0]):
+            return Change(structure=[parent])  # the destination lies inside the source's later siblings
+        return Change(structure=[parent] if parent == self.dst[0] else [parent, self.dst[0]])
+
+
+def _shifted_by_removal(parent: Path, slot: str, index: int, other: Path) -> bool:
+    """Whether taking the ``index``-th object out of ``parent``'s ``slot`` renames the path ``other``."""
+    if len(other) <= len(parent) or other[:len(parent)] != parent:
+        return False
+    step = other[len(parent)]
+    if slot == "roots":
+        return step.isdigit() and int(step) > index
+    return step[0] == ("m" if slot == "members" else "c") and step[1:].isdigit() and int(step[1:]) > index
 
 
 class Wrap(Command):

@@ -122,3 +122,22 @@ def test_clean_state_follows_undo_redo_and_is_lost_when_replaced():
     assert not history.is_clean
     history.undo()
     assert not history.is_clean, "the saved state cannot come back"
+
+
+def test_a_move_into_a_later_siblings_subtree_finds_its_destination_and_undoes():
+    from threedmf.model.document import Document
+
+    doc = Document(roots=[new("Box"), new("DisplayGroup", members=[new("DisplayGroup")]), new("Cone")])
+    history = History(doc)
+    change = history.push(Move("0", ("1", "m0"), "members", 0))
+    assert [n.type_name for n in doc.roots] == ["DisplayGroup", "Cone"]
+    assert doc.node_at("0/m0/m0").type_name == "Box" and change.structure == [()]
+    history.undo()
+    assert [n.type_name for n in doc.roots] == ["Box", "DisplayGroup", "Cone"] and doc.roots[1].members[0].members == []
+    # a refused move leaves everything where it was
+    with pytest.raises(CommandError):
+        history.push(Move("0", ("2",), "children", 0))  # a Cone takes no Box child
+    assert [n.type_name for n in doc.roots] == ["Box", "DisplayGroup", "Cone"]
+    with pytest.raises(CommandError):
+        history.push(Move("0", ("1", "m0"), "members", 5))
+    assert len(doc.roots) == 3
