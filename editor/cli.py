@@ -1,4 +1,4 @@
-"""The ``3dmf`` command line: info, tree, validate, convert.
+"""The ``3dmf`` command line: info, tree, validate, convert, render, edit.
 
 Non-GUI commands import only the model and io layers (no Qt, no VTK), so they
 start fast and run on machines without a display.  Every failure is one line
@@ -52,6 +52,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--view", default="file", choices=["file", "iso", "front", "back", "left", "right", "top", "bottom"],
                    help="the file's camera (default; falls back to iso when it has none) or a standard view fitted to the scene")
     s.add_argument("--aa", action="store_true", help="8x multisampling (slower on CPU renderers)")
+
+    s = sub.add_parser("edit", help="open the editor window (on FILE, or on the bundled sample)")
+    s.add_argument("file", nargs="?", help="3DMF file to open (default: the bundled sample)")
     return p
 
 
@@ -87,7 +90,7 @@ def _version() -> str:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     handler = {"info": cmd_info, "tree": cmd_tree, "validate": cmd_validate, "convert": cmd_convert,
-               "render": cmd_render}[args.command]
+               "render": cmd_render, "edit": cmd_edit}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:
@@ -298,6 +301,22 @@ def cmd_render(args) -> int:
     for note in scene.notes:
         print(f"3dmf: {args.file}: note: {note}", file=sys.stderr)
     return EXIT_OK
+
+
+def cmd_edit(args) -> int:
+    if (sys.platform.startswith("linux") and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY")
+            and not os.environ.get("QT_QPA_PLATFORM")):
+        print("3dmf: error: the editor needs a display (DISPLAY is not set); try '3dmf info' or '3dmf render'", file=sys.stderr)
+        return EXIT_ERRORS
+    if args.file is not None and not Path(args.file).is_file():
+        print(f"3dmf: error: {args.file}: no such file", file=sys.stderr)
+        return EXIT_ERRORS
+    try:
+        from threedmf.editor.app import main as edit_main
+    except ImportError as exc:
+        print(f"3dmf: error: the editor needs PySide6, VTK and pyvistaqt ({exc})", file=sys.stderr)
+        return EXIT_ERRORS
+    return edit_main([args.file] if args.file else [])
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -3,9 +3,9 @@
 #
 #   bash scripts/setup-run.sh [editor args, e.g. FILE.3dmf]
 #
-# With a display ($DISPLAY set) this runs `3dmf edit "$@"`. Without one (e.g. over ssh), or while
-# `3dmf edit` does not exist yet, it says so in one line and runs `3dmf info` instead: on the files given,
-# or on the bundled sample editor/samples/sample.3dmf.
+# With a display ($DISPLAY or $WAYLAND_DISPLAY set) this opens the editor: `3dmf edit FILE`, or on the
+# bundled sample editor/samples/sample.3dmf when no file is given. Without one (e.g. over ssh) it says so
+# in one line and runs `3dmf info` instead, on the files given or on the bundled sample.
 set -euo pipefail
 
 # shellcheck source=setup-test.sh
@@ -19,11 +19,12 @@ export QT_API=pyside6
 CLI="$VENV/bin/3dmf"
 SAMPLE="$REPO_ROOT/editor/samples/sample.3dmf"
 
-if [ -n "${DISPLAY:-}" ]; then
+if [ -n "${DISPLAY:-}" ] || [ -n "${WAYLAND_DISPLAY:-}" ]; then
     if "$CLI" edit --help >/dev/null 2>&1; then
+        [ "$#" -gt 0 ] || set -- "$SAMPLE"
         exec "$CLI" edit "$@"
     fi
-    echo "'3dmf edit' is not available in this version yet: running '3dmf info' instead." >&2
+    echo "'3dmf edit' is not available in this installation: running '3dmf info' instead." >&2
 else
     echo "No display available (DISPLAY is not set): running '3dmf info' instead of the editor." >&2
 fi

@@ -1,0 +1,188 @@
+"""New, Open, Open Recent, Save, Save As, Revert, and the "save changes?" question.
+
+Every dialog is a thin wrapper around a method that takes the answer
+(``open_path``, ``save_as(path, encoding, byteorder)``), and the questions
+and error boxes are attributes (``ask_save``, ``ask_revert``, ``show_error``)
+that tests replace, so no test ever waits on a modal dialog.  Saving goes
+through :func:`threedmf.io.write`, which writes a temporary file in the
+same folder, syncs it and renames it over the target: a failed save leaves
+the original file untouched.
+"""
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+from PySide6.QtCore import QObject, Signal
+from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
+from threedmf.model.document import Document
+
+SAVE, DISCARD, CANCEL = "save", "discard", "cancel"
+
+#: Save As choices: dialog filter -> (encoding, byte order).
+SAVE_FILTERS = {
+    "3DMF binary, big-endian (*.3dmf *.3dm *.b3d)": ("binary", "big"),
+    "3DMF binary, little-endian (*.3dmf *.3dm *.b3d)": ("binary", "little"),
+    "3DMF text (*.3dmf *.3dm *.t3d *.txt)": ("text", "big"),
+}
+OPEN_FILTER = "3DMF files (*.3dmf *.3DMF *.3dm *.3DM *.b3d *.t3d *.qd3d);;All files (*)"
+
+
+def _default_ask_save(parent: QWidget, name: str) -> str:
+    box = QMessageBox(QMessageBox.Icon.Warning, "Unsaved changes", f"Save the changes to {name}?",
+                      QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard | QMessageBox.StandardButton.Cancel,
+                      parent)
+    box.setInformativeText("Your changes will be lost if you don't save them.")
+    box.setDefaultButton(QMessageBox.StandardButton.Save)
+    answer = box.exec()
+    return {QMessageBox.StandardButton.Save: SAVE, QMessageBox.StandardButton.Discard: DISCARD}.get(
+        QMessageBox.StandardButton(answer), CANCEL)
+
+
+class FileOps(QObject):
+    opened = Signal(str)  # a document was opened (its path), or "" for New
+    saved = Signal(str)  # path written
+    message = Signal(str)  # for the status bar
+
+    def __init__(self, window: QWidget, session, settings, loader, autosave=None):
+        super().__init__(window)
+        self.window = window
+        self.session = session
+        self.settings = settings
+        self.loader = loader
+        self.autosave = autosave
+        # Injectable questions (tests replace them; the defaults are modal dialogs).
+        self.ask_save: Callable[[str], str] = lambda name: _default_ask_save(window, name)
+        self.ask_revert: Callable[[str], bool] = lambda name: QMessageBox.question(
+            window, "Revert", f"Discard your changes and reload {name} from disk?") == QMessageBox.StandardButton.Yes
+        self.show_error: Callable[[str, str], None] = lambda title, text: QMessageBox.critical(window, title, text)
+        self._index_at_open = 0
+        loader.finished.connect(self._loaded)
+        loader.failed.connect(self._failed)
+
+    # -- names --------------------------------------------------------------------------
+    @property
+    def display_name(self) -> str:
+        path = self.session.doc.path
+        return Path(path).name if path else "Untitled"
+
+    def start_folder(self) -> str:
+        path = self.session.doc.path
+        if path and Path(path).parent.is_dir():
+            return str(Path(path).parent)
+        recent = self.settings.recent_files()
+        return str(Path(recent[0]).parent) if recent else str(Path.home())
+
+    # -- the save question -----------------------------------------------------------------
+    def maybe_save(self) -> bool:
+        """Before the document goes away: True to go on (saved or discarded), False to stay (cancelled)."""
+        if not self.session.modified:
+            return True
+        answer = self.ask_save(self.display_name)
+        if answer == SAVE:
+            return self.save()
+        if answer == DISCARD:
+            if self.autosave is not None:
+                self.autosave.discard()
+            return True
+        return False
+
+    # -- new / open --------------------------------------------------------------------------
+    def new_document(self) -> bool:
+        if not self.maybe_save():
+            return False
+        self._replace(Document())
+        self.opened.emit("")
+        return True
+
+    def open_dialog(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self.window, "Open 3DMF File", self.start_folder(), OPEN_FILTER)
+        if path:
+            self.open_path(path)
+
+    def open_path(self, path: str | os.PathLike, ask: bool = True) -> bool:
+        """Start reading ``path`` in the background (after the save question); False when the user cancelled."""
+        if ask and not self.maybe_save():
+            return False
+        self.message.emit(f"Opening {path}…")
+        self._index_at_open = self.session.undo_stack.index()
+        self.loader.load(str(path))
+        return True
+
+    def revert(self) -> bool:
+        path = self.session.doc.path
+        if not path:
+            return False
+        if self.session.modified and not self.ask_revert(self.display_name):
+            return False
+        return self.open_path(path, ask=False)
+
+    def _loaded(self, doc: Document) -> None:
+        if self.session.undo_stack.index() != self._index_at_open and not self.maybe_save():
+            self.message.emit(f"Did not open {doc.path}: the edits made while it was loading were kept")
+            return  # edited while the file was loading, and the user keeps those edits
+        self._replace(doc)
+        if doc.path:
+            self.settings.add_recent(doc.path)
+        errors = len(doc.errors)
+        self.message.emit(f"Opened {doc.path} ({len(doc.findings)} finding(s), {errors} error(s))")
+        self.opened.emit(doc.path or "")
+
+    def _failed(self, path: str, message: str) -> None:
+        self.message.emit(f"Could not open {path}")
+        self.show_error("Cannot open file", f"{path} could not be read:\n\n{message}")
+
+    def _replace(self, doc: Document) -> None:
+        if self.autosave is not None:
+            self.autosave.discard()
+        self.session.set_document(doc)
+
+    # -- save ------------------------------------------------------------------------------------
+    def save(self) -> bool:
+        doc = self.session.doc
+        if not doc.path:
+            return self.save_as_dialog()
+        return self.save_as(doc.path, doc.encoding, doc.byteorder)
+
+    def save_as_dialog(self) -> bool:
+        doc = self.session.doc
+        current = next((f for f, choice in SAVE_FILTERS.items() if choice == (doc.encoding, doc.byteorder)),
+                       next(iter(SAVE_FILTERS)))
+        start = doc.path or str(Path(self.start_folder()) / "Untitled.3dmf")
+        path, chosen = QFileDialog.getSaveFileName(self.window, "Save As", start, ";;".join(SAVE_FILTERS), current)
+        if not path:
+            return False
+        if not Path(path).suffix:
+            path += ".3dmf"
+        encoding, byteorder = SAVE_FILTERS.get(chosen, (doc.encoding, doc.byteorder))
+        return self.save_as(path, encoding, byteorder)
+
+    def save_as(self, path: str | os.PathLike, encoding: str = "binary", byteorder: str = "big") -> bool:
+        """Write the document to ``path`` atomically; on failure say why and leave any existing file untouched."""
+        from threedmf.io import write
+
+        doc = self.session.doc
+        path = str(path)
+        try:
+            notes = write(doc, path, encoding=encoding, byteorder=byteorder)
+        except OSError as exc:
+            return self._save_failed(path, exc.strerror or str(exc))
+        except Exception as exc:  # WriteError: an object that cannot be represented (names which one)
+            return self._save_failed(path, str(exc))
+        doc.path, doc.encoding, doc.byteorder = path, encoding, byteorder
+        self.session.mark_saved()
+        if self.autosave is not None:
+            self.autosave.discard()
+        self.settings.add_recent(path)
+        extra = f"; {len(notes)} note(s): " + "; ".join(f.message for f in notes[:3]) if notes else ""
+        self.message.emit(f"Saved {path} ({encoding}{', ' + byteorder + '-endian' if encoding == 'binary' else ''}){extra}")
+        self.saved.emit(path)
+        return True
+
+    def _save_failed(self, path: str, reason: str) -> bool:
+        where = Path(path)
+        kept = " The existing file was not changed." if where.exists() else ""
+        self.message.emit(f"Save failed: {reason}")
+        self.show_error("Save failed", f"Could not save {where.name} in {where.parent}:\n{reason}.{kept}")
+        return False

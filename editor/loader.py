@@ -1,0 +1,223 @@
+"""Reading a file off the UI thread, with progress and cancel.
+
+The reader parses a whole file held in memory and reports no progress, so
+the worker reads the bytes itself in chunks (real progress by file size),
+then parses (a busy phase: the window shows elapsed time).  A parse cannot be
+interrupted from outside, so *cancel* releases the window at once and the
+worker's result, when it comes, is dropped: the current document stays.
+"""
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+
+from PySide6.QtCore import QObject, QThread, QTimer, Signal
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QWidget
+from threedmf.model.document import Document
+from threedmf.model.findings import ThreeDMFError
+
+CHUNK = 4 << 20
+
+Reader = Callable[[bytes, str], Document]
+
+
+def _default_reader(data: bytes, name: str) -> Document:
+    from threedmf.io import read_bytes
+
+    return read_bytes(data, name)
+
+
+class _Worker(QThread):
+    # Each signal carries the worker, so the Loader (living on the UI thread) gets them queued, as bound methods.
+    progress = Signal(object, object, object)  # worker, bytes read, file size (0 while parsing: busy)
+    loaded = Signal(object, object)  # worker, Document
+    failed = Signal(object, str)  # worker, the reader's message with its location
+
+    def __init__(self, path: str, reader: Reader):
+        super().__init__()
+        self.path = path
+        self.reader = reader
+        self.cancelled = False
+
+    def run(self) -> None:
+        try:
+            data = self._read_bytes()
+            if data is None:
+                return
+            self.progress.emit(self, 0, 0)
+            doc = self.reader(data, self.path)
+            doc.path = self.path
+        except ThreeDMFError as exc:
+            self.failed.emit(self, _message(exc))
+            return
+        except Exception as exc:  # a defect must still reach the user as a message, not a traceback
+            self.failed.emit(self, f"internal error while reading ({type(exc).__name__}: {exc})")
+            return
+        if not self.cancelled:
+            self.loaded.emit(self, doc)
+
+    def _read_bytes(self) -> bytes | None:
+        try:
+            size = os.path.getsize(self.path)
+            if os.path.isdir(self.path):
+                raise IsADirectoryError
+            parts: list[bytes] = []
+            done = 0
+            with open(self.path, "rb") as fh:
+                while not self.cancelled:
+                    chunk = fh.read(CHUNK)
+                    if not chunk:
+                        return b"".join(parts)
+                    parts.append(chunk)
+                    done += len(chunk)
+                    self.progress.emit(self, done, size)
+            return None
+        except IsADirectoryError:
+            raise ThreeDMFError("is a folder, not a file") from None
+        except FileNotFoundError:
+            raise ThreeDMFError("no such file") from None
+        except PermissionError:
+            raise ThreeDMFError("permission denied") from None
+        except OSError as exc:
+            raise ThreeDMFError(f"cannot read ({exc.strerror or exc})") from None
+
+
+def _message(exc: ThreeDMFError) -> str:
+    where = str(exc.location)
+    return f"{where}: {exc.message}" if where else exc.message
+
+
+class Loader(QObject):
+    """Loads one file at a time in the background; ``reader`` is injectable (tests slow it down)."""
+
+    started = Signal(str)  # path
+    progress = Signal(int, int, float)  # bytes read, total (0 = parsing), seconds elapsed
+    finished = Signal(object)  # Document, only if not cancelled
+    failed = Signal(str, str)  # path, message (with location)
+    cancelled = Signal(str)  # path
+    idle = Signal()  # after finished, failed or cancelled: the window is usable again
+
+    def __init__(self, parent: QObject | None = None, reader: Reader | None = None):
+        super().__init__(parent)
+        self.reader: Reader = reader or _default_reader
+        self._current: _Worker | None = None
+        self._running: set[_Worker] = set()  # includes cancelled workers still parsing
+        self._t0 = 0.0
+
+    @property
+    def busy(self) -> bool:
+        return self._current is not None
+
+    @property
+    def threads_running(self) -> int:
+        return len(self._running)
+
+    def load(self, path: str) -> None:
+        """Start reading ``path``; an earlier load still in progress is cancelled."""
+        if self._current is not None:
+            self.cancel()
+        worker = _Worker(str(path), self.reader)
+        self._current = worker
+        self._running.add(worker)
+        self._t0 = time.monotonic()
+        worker.progress.connect(self._on_progress)
+        worker.loaded.connect(self._on_loaded)
+        worker.failed.connect(self._on_failed)
+        worker.finished.connect(self._reap)
+        self.started.emit(worker.path)
+        worker.start()
+
+    def cancel(self) -> None:
+        worker = self._current
+        if worker is None:
+            return
+        worker.cancelled = True
+        self._current = None
+        self.cancelled.emit(worker.path)
+        self.idle.emit()
+
+    def wait(self, ms: int = 30000) -> bool:
+        """Block until every worker (cancelled ones too) has stopped: before the application quits."""
+        return all(w.wait(ms) for w in list(self._running))
+
+    def _reap(self) -> None:
+        """A worker thread has ended (queued to the UI thread): now it may be released."""
+        worker = self.sender()
+        if isinstance(worker, QThread):
+            worker.wait()  # ``finished`` is emitted just before the thread really ends
+        self._running.discard(worker)
+
+    def _on_progress(self, worker: _Worker, done: int, total: int) -> None:
+        if worker is self._current:
+            self.progress.emit(done, total, time.monotonic() - self._t0)
+
+    def _on_loaded(self, worker: _Worker, doc: Document) -> None:
+        if worker is self._current and not worker.cancelled:
+            self._current = None
+            self.finished.emit(doc)
+            self.idle.emit()
+
+    def _on_failed(self, worker: _Worker, message: str) -> None:
+        if worker is self._current and not worker.cancelled:
+            self._current = None
+            self.failed.emit(worker.path, message)
+            self.idle.emit()
+
+
+class LoadProgress(QWidget):
+    """Status-bar widget: file name, a progress bar (by bytes, then busy while parsing), elapsed time, Cancel."""
+
+    def __init__(self, loader: Loader, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.setObjectName("loadProgress")
+        self.loader = loader
+        self.label = QLabel()
+        self.bar = QProgressBar()
+        self.bar.setObjectName("loadProgressBar")
+        self.bar.setMaximumWidth(200)
+        self.cancel_button = QPushButton("Cancel")
+        self.cancel_button.setObjectName("loadCancel")
+        self.cancel_button.clicked.connect(loader.cancel)
+        layout = QHBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        for w in (self.label, self.bar, self.cancel_button):
+            layout.addWidget(w)
+        loader.started.connect(self._started)
+        loader.progress.connect(self._progress)
+        loader.idle.connect(self._idle)
+        self._name = ""
+        self._t0 = 0.0
+        self._parsing = False
+        self.timer = QTimer(self)  # the parser is silent: tick the elapsed time ourselves
+        self.timer.setInterval(250)
+        self.timer.timeout.connect(self._tick)
+        self.hide()
+
+    def _idle(self) -> None:
+        self.timer.stop()
+        self.hide()
+
+    def _tick(self) -> None:
+        if self._parsing:
+            self.label.setText(f"Parsing {self._name}… {time.monotonic() - self._t0:.1f} s")
+
+    def _started(self, path: str) -> None:
+        self._name = os.path.basename(path)
+        self._t0 = time.monotonic()
+        self._parsing = False
+        self.timer.start()
+        self.label.setText(f"Opening {self._name}")
+        self.bar.setRange(0, 100)
+        self.bar.setValue(0)
+        self.show()
+
+    def _progress(self, done: int, total: int, elapsed: float) -> None:
+        if total:
+            self.bar.setRange(0, 1000)
+            self.bar.setValue(int(1000 * done / total))
+            self.label.setText(f"Reading {self._name}: {done / 1e6:.1f} of {total / 1e6:.1f} MB")
+        else:
+            self.bar.setRange(0, 0)  # busy indicator: the parser reports no progress
+            self._parsing = True
+            self._tick()

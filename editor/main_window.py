@@ -1,0 +1,195 @@
+"""The editor window: object tree | 3D view | properties, with history, findings and console docks.
+
+This file only assembles parts: menus live in :mod:`.actions`, structural
+edits in :mod:`.edit_actions`, files in :mod:`.file_ops`, background loading
+in :mod:`.loader`, crash recovery in :mod:`.autosave`.  Every part talks to
+the one :class:`~.session.Session`.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QCloseEvent, QDragEnterEvent, QDropEvent
+from PySide6.QtWidgets import (
+    QApplication,
+    QDockWidget,
+    QLineEdit,
+    QMainWindow,
+    QToolBar,
+    QUndoView,
+    QWidget,
+)
+from threedmf.widgets.findings_view import FindingsView
+from threedmf.widgets.object_tree import ObjectTree
+from threedmf.widgets.property_panel import PropertyPanel
+from threedmf.widgets.scene_view import SceneView
+
+from . import actions as menus
+from .autosave import Autosave
+from .clipboard import Clipboard
+from .console import Console
+from .edit_actions import EditActions
+from .file_ops import FileOps
+from .loader import Loader, LoadProgress
+from .session import Session
+from .settings import Settings
+
+APP_NAME = "3DMF Studio"
+
+
+class MainWindow(QMainWindow):
+    def __init__(self, session: Session | None = None, settings: Settings | None = None,
+                 autosave_dir: str | Path | None = None, autosave_ms: int | None = None,
+                 clipboard: Clipboard | None = None, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.setObjectName("mainWindow")
+        self.session = session or Session(parent=self)
+        self.settings = settings or Settings()
+        self.loader = Loader(self)
+        self.autosave = Autosave(self.session, autosave_dir, autosave_ms or self.settings.autosave_ms, self)
+        self.file_ops = FileOps(self, self.session, self.settings, self.loader, self.autosave)
+        self.edit = EditActions(self.session, self, clipboard)
+
+        self.scene_view = SceneView(self.session)
+        self.setCentralWidget(self.scene_view)
+        self.object_tree = ObjectTree(self.session)
+        self.property_panel = PropertyPanel(self.session)
+        self.undo_view = QUndoView(self.session.undo_stack)
+        self.undo_view.setObjectName("undoHistory")
+        self.undo_view.setEmptyLabel("<opened>")
+        self.findings = FindingsView(self.session)
+        self.console = Console(self.session, self)
+        self._docks: list[QDockWidget] = []
+        left, right, bottom = (Qt.DockWidgetArea.LeftDockWidgetArea, Qt.DockWidgetArea.RightDockWidgetArea,
+                               Qt.DockWidgetArea.BottomDockWidgetArea)
+        self._dock("Objects", self.object_tree, left)
+        props = self._dock("Properties", self.property_panel, right)
+        history = self._dock("History", self.undo_view, right)
+        self.splitDockWidget(props, history, Qt.Orientation.Vertical)
+        findings = self._dock("Findings", self.findings, bottom)
+        console = self._dock("Console", self.console, bottom)
+        self.tabifyDockWidget(findings, console)
+        findings.raise_()
+        self.resize(1400, 900)
+        self.resizeDocks([props, history], [560, 160], Qt.Orientation.Vertical)  # the properties need the room
+        self.resizeDocks([findings], [170], Qt.Orientation.Vertical)
+        self.resizeDocks([self.dock("objectTree"), props], [300, 340], Qt.Orientation.Horizontal)
+        toolbar = getattr(self.scene_view, "toolbar", None)
+        if isinstance(toolbar, QToolBar) and toolbar.parent() is not self.scene_view:
+            toolbar.setObjectName(toolbar.objectName() or "viewToolbar")
+            self.addToolBar(toolbar)
+        self._default_state = self.saveState()
+
+        self.actions_by_name = menus.build_menus(self)
+        self.object_tree.set_context_actions(self.edit.context_actions())
+        self.progress = LoadProgress(self.loader, self)
+        self.statusBar().addPermanentWidget(self.progress)
+        # bound methods, not lambdas: Qt drops the connections when the window goes
+        self.session.refused.connect(self.show_status)
+        self.file_ops.message.connect(self.show_status)
+        self.autosave.failed.connect(self.show_status)
+        self.session.undo_stack.cleanChanged.connect(self._clean_changed)
+        self.session.replaced.connect(self.update_title)
+        self.file_ops.saved.connect(self.update_title)
+        self.setAcceptDrops(True)
+        self.settings.restore_window(self)
+        self.update_title()
+
+    # -- layout ------------------------------------------------------------------------
+    def _dock(self, title: str, widget: QWidget, area) -> QDockWidget:
+        dock = QDockWidget(title, self)
+        dock.setObjectName(f"{widget.objectName() or title.lower()}Dock")
+        dock.setWidget(widget)
+        self.addDockWidget(area, dock)
+        self._docks.append(dock)
+        return dock
+
+    def docks(self) -> list[QDockWidget]:
+        return list(self._docks)
+
+    def dock(self, widget_name: str) -> QDockWidget | None:
+        """The dock holding the widget with this objectName."""
+        return next((d for d in self._docks if d.widget().objectName() == widget_name), None)
+
+    def reset_layout(self) -> None:
+        self.restoreState(self._default_state)
+        for dock in self._docks:
+            dock.show()
+
+    def show_status(self, text: str) -> None:
+        self.statusBar().showMessage(text, 8000)
+
+    def _clean_changed(self, clean: bool) -> None:
+        self.setWindowModified(not clean)
+
+    def update_title(self, *_) -> None:
+        self.setWindowTitle(f"{self.file_ops.display_name}[*] — {APP_NAME}")
+        self.setWindowModified(self.session.modified)
+
+    # -- actions the menus call ------------------------------------------------------------
+    def focus_find(self) -> None:
+        """Find: put the cursor in the object tree's filter box."""
+        dock = self.dock(self.object_tree.objectName())
+        if dock is not None:
+            dock.show()
+            dock.raise_()
+        focus = getattr(self.object_tree, "focus_filter", None)
+        if callable(focus):
+            focus()
+            return
+        field = getattr(self.object_tree, "filter_edit", None) or self.object_tree.findChild(QLineEdit)
+        if field is not None:
+            field.setFocus(Qt.FocusReason.ShortcutFocusReason)
+            field.selectAll()
+
+    def quit(self) -> None:
+        QApplication.closeAllWindows()
+
+    def about(self) -> None:
+        menus.about(self)
+
+    def open_path(self, path) -> bool:
+        return self.file_ops.open_path(path)
+
+    # -- drag and drop -----------------------------------------------------------------------
+    def dragEnterEvent(self, event: QDragEnterEvent) -> None:
+        if self._dropped_file(event.mimeData()) is not None:
+            event.acceptProposedAction()
+        else:
+            event.ignore()
+
+    def dragMoveEvent(self, event) -> None:
+        self.dragEnterEvent(event)
+
+    def dropEvent(self, event: QDropEvent) -> None:
+        path = self._dropped_file(event.mimeData())
+        if path is None:
+            event.ignore()
+            return
+        event.acceptProposedAction()
+        self.file_ops.open_path(path)
+
+    @staticmethod
+    def _dropped_file(mime) -> str | None:
+        if mime is None or not mime.hasUrls():
+            return None
+        for url in mime.urls():
+            if url.isLocalFile() and Path(url.toLocalFile()).is_file():
+                return url.toLocalFile()
+        return None
+
+    # -- closing ---------------------------------------------------------------------------------
+    def closeEvent(self, event: QCloseEvent) -> None:
+        if not self.file_ops.maybe_save():
+            event.ignore()
+            return
+        self.loader.cancel()
+        self.loader.wait()
+        self.autosave.stop()
+        self.autosave.discard()
+        self.settings.save_window(self)
+        shutdown = getattr(self.scene_view, "shutdown", None)  # release OpenGL before the widgets go
+        if shutdown is not None:
+            shutdown()
+        event.accept()
