@@ -8,7 +8,8 @@ SceneView inside a shown window (1280x800 viewport, multisampling off), then:
 (a) a DiffuseColor edit pushed through the session until its frame has been
     rendered (target <= 200 ms);
 (b) selecting the TriMesh until the highlighted frame has been rendered
-    (target <= 100 ms);
+    (target <= 100 ms; the view redraws only its overlay layer over a saved
+    image of the unchanged scene);
 (c) opening a file of 100k small objects through the editor's background
     Loader while a 10 ms heartbeat timer runs: the longest event-loop stall
     and the time to the first frame (``bench_open_many``; skipped with
@@ -53,14 +54,15 @@ def sphere_trimesh(n_tri: int):
     return mesh
 
 
-def wait_frame(app, view, timeout: float = 10.0) -> None:
-    """Spin the event loop until the view has rendered one more frame."""
-    start = view.frames
+def wait_frame(app, view, since: int, timeout: float = 10.0) -> None:
+    """Spin the event loop until the view has rendered a frame after frame number ``since``, and Qt has
+    handled the paint that puts it on screen."""
     deadline = time.perf_counter() + timeout
-    while view.frames == start:
+    while view.frames == since:
         app.processEvents()
         if time.perf_counter() > deadline:
             raise RuntimeError("no frame rendered")
+    app.processEvents()
 
 
 def median_ms(samples: list[float]) -> float:
@@ -146,9 +148,10 @@ def bench_trimesh(app, n_tri: int, runs: int) -> None:
     edits, updates, restyled = [], [], []
     for i in range(runs):
         rgb = (0.2 + 0.6 * (i % 2), 0.4, 0.9 - 0.6 * (i % 2))
+        since = view.frames
         t = time.perf_counter()
         session.push(SetField(colour, "diffuseColor", rgb, control="bench"))
-        wait_frame(app, view)
+        wait_frame(app, view, since)
         edits.append(time.perf_counter() - t)
         updates.append(view.last_update_ms / 1000)
         restyled.append(view.builder.last_restyled == 1 and view.builder.last_rebuilt == 0)
@@ -161,16 +164,18 @@ def bench_trimesh(app, n_tri: int, runs: int) -> None:
     selects, highlights = [], []
     for _ in range(runs):
         if session.selection.paths:
+            since = view.frames
             session.select([])
-            wait_frame(app, view)
+            wait_frame(app, view, since)
+        since = view.frames
         t = time.perf_counter()
         session.select([("0",)])
-        wait_frame(app, view)
+        wait_frame(app, view, since)
         selects.append(time.perf_counter() - t)
         highlights.append(view.highlight.last_ms / 1000)
     select_ms = median_ms(selects)
     print(f"  (b) select -> highlighted frame: {select_ms:.0f} ms (target <= 100 ms: {verdict(select_ms, 100)}); "
-          f"highlight build {median_ms(highlights):.1f} ms of it ({'outline + tint' if view.highlight.outlined else 'wireframe'}); "
+          f"highlight build {median_ms(highlights):.1f} ms of it ({'outline' if view.highlight.outlined else 'wireframe'} drawn over the saved scene image); "
           f"{select_ms / frame_ms:.2f}x the view frame, {select_ms / bare_ms:.2f}x the bare VTK frame")
     view.shutdown()
     window.close()
@@ -243,14 +248,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="100k triangles, 3 runs, no 100k-object file")
     parser.add_argument("--runs", type=int, default=7)
+    parser.add_argument("--open-only", action="store_true", help="only (c): open the 100k-object file")
+    parser.add_argument("--objects", type=int, default=100_000, help="objects in the (c) file")
     args = parser.parse_args()
     from PySide6.QtWidgets import QApplication
 
     app = QApplication.instance() or QApplication(sys.argv)
     runs = 3 if args.quick else args.runs
-    bench_trimesh(app, 100_000 if args.quick else 1_000_000, runs)
+    if not args.open_only:
+        bench_trimesh(app, 100_000 if args.quick else 1_000_000, runs)
     if not args.quick:
-        bench_open_many(app, 100_000)
+        bench_open_many(app, args.objects)
 
 
 if __name__ == "__main__":

@@ -1,12 +1,14 @@
 """The selection drawn in the 3D view: bright overlays over the selected objects' cells.
 
-Overlays are extra actors that never touch the scene's own actors' geometry,
-so selecting and deselecting cost nothing to the scene and nothing needs
-restoring except a tint.  A single-object actor's overlay shares its polydata
-(no copy); a merged actor's overlay takes the selected members' cells out of
-it with one numpy mask over its ``item`` cell array.  Above ``HUGE`` cells a
-wireframe would cost more to draw than the object itself, so a huge selection
-gets an outline box instead, and a huge single object a tint of its property.
+Overlays are extra actors in the view's overlay renderer (a layer drawn over
+the scene, without depth test), never touching the scene's own actors, so the
+view can show a new selection by redrawing only the overlay over a saved
+image of the scene: selecting costs milliseconds even when the scene takes a
+fifth of a second to draw.  A single-object actor's overlay shares its
+polydata (no copy); a merged actor's overlay takes the selected members'
+cells out of it with one numpy mask over its ``item`` cell array.  Above
+``HUGE`` cells a wireframe would cost more to draw than the object itself, so
+a huge selection gets an outline box instead.
 """
 from __future__ import annotations
 
@@ -21,7 +23,6 @@ from vtk.util.numpy_support import vtk_to_numpy
 HIGHLIGHT = (1.0, 0.78, 0.0)  # amber: apart from QuickDraw 3D's default white and the grey background
 HUGE = 50_000  # selected cells above which an outline box replaces the wireframe overlay (its first frame costs)
 CACHED = 32  # wireframe overlays kept for reselection
-TINT = 0.3  # how far a huge selected object's colour moves towards HIGHLIGHT
 
 
 def selection_test(paths: Iterable[tuple]):
@@ -45,7 +46,6 @@ class SelectionHighlight:
         self.paths: tuple = ()
         self.actors: list[vtk.vtkProp] = []  # the overlays now in the renderer
         self.outlined: list[tuple] = []  # paths of items shown by an outline box
-        self._tinted: list[tuple[vtk.vtkActor, vtk.vtkProperty, vtk.vtkProperty]] = []  # actor, own, tinted
         # wireframe overlays kept for reselection: their GPU buffers are what the first frame pays for
         self._cache: dict[tuple, tuple[vtk.vtkActor, int, vtk.vtkActor]] = {}
         self.last_ms = 0.0
@@ -75,10 +75,6 @@ class SelectionHighlight:
             self.renderer.RemoveViewProp(actor)
         self.actors = []
         self.outlined = []
-        for actor, own, tinted in self._tinted:
-            if actor.GetProperty() is tinted:  # a restyle since may have given it a new property already
-                actor.SetProperty(own)
-        self._tinted = []
 
     def bounds(self) -> np.ndarray | None:
         """(2, 3) low and high corners of what is highlighted (for fit selection)."""
@@ -101,8 +97,6 @@ class SelectionHighlight:
         if n_cells > HUGE:
             # a whole actor's bounds are cached by VTK; numpy min/max over a million points costs ~30 ms
             self._outline(items, bounds=actor.GetBounds() if len(b.items) == 1 else None)
-            if len(b.items) == 1:
-                self._tint(actor)
             return
         key = (id(actor), tuple(chosen) if len(chosen) < len(b.items) else None)
         cached = self._cache.get(key)
@@ -125,9 +119,6 @@ class SelectionHighlight:
         mapper = vtk.vtkPolyDataMapper()
         mapper.SetInputData(poly)
         mapper.ScalarVisibilityOff()
-        # drawn in front of the coincident surface it outlines
-        mapper.SetRelativeCoincidentTopologyLineOffsetParameters(-2.0, -8.0)
-        mapper.SetRelativeCoincidentTopologyPointOffsetParameter(-8.0)
         over = vtk.vtkActor()
         over.SetMapper(mapper)
         over.PickableOff()
@@ -165,14 +156,6 @@ class SelectionHighlight:
         over.GetProperty().SetLineWidth(3.0)
         self._add(over)
         self.outlined.extend(it.path for it in items)
-
-    def _tint(self, actor: vtk.vtkActor) -> None:
-        own = actor.GetProperty()
-        tinted = vtk.vtkProperty()
-        tinted.DeepCopy(own)
-        tinted.SetColor(*((1 - TINT) * np.asarray(own.GetColor()) + TINT * np.asarray(self.color)))
-        actor.SetProperty(tinted)
-        self._tinted.append((actor, own, tinted))
 
     def _add(self, actor: vtk.vtkActor) -> None:
         self.renderer.AddViewProp(actor)

@@ -43,13 +43,12 @@ class SceneView(QWidget):
         super().__init__(parent)
         self.setObjectName("sceneView")
         self.session = session
-        # polygon offset lets the highlight's lines win over the surface they lie on (VTK's default is off)
-        vtk.vtkMapper.SetResolveCoincidentTopologyToPolygonOffset()
         self.plotter = QtInteractor(self, multi_samples=0, auto_update=False, lighting="none")
         self.plotter.setObjectName("sceneViewport")
         self.renderer = self.plotter.renderer
+        self._make_layers()
         self.builder = SceneBuilder(self.renderer, is_hidden=session.is_hidden)
-        self.highlight = SelectionHighlight(self.renderer, self.builder)
+        self.highlight = SelectionHighlight(self.overlay, self.builder)
         self.frames = 0
         self.last_update_ms = 0.0
         self._pending: str | None = None  # None, "update", "visibility" or "full"
@@ -137,7 +136,10 @@ class SceneView(QWidget):
 
     def _on_selection(self, added, removed) -> None:
         self.highlight.show(self.session.selection.paths)
-        self._timer.start()
+        if self._pending is None and self._backdrop_fresh:
+            self._overlay_frame()  # the scene is unchanged: redraw only the highlight over its saved image
+        else:
+            self._timer.start()
 
     def _flush(self) -> None:
         """Do the pending scene work, then render one frame."""
@@ -172,8 +174,73 @@ class SceneView(QWidget):
         self._render()
 
     def _render(self) -> None:
+        """Draw the scene, keep a copy of it without overlays, then draw the overlays over that copy."""
         self.renderer.ResetCameraClippingRange()
-        self.plotter.render_window.Render()
+        window = self.plotter.render_window
+        self.overlay.SetDraw(0)
+        window.Render()
+        self._save_backdrop()
+        self.overlay.SetDraw(1)
+        if self.highlight.actors or self.overlay.GetViewProps().GetNumberOfItems():
+            self._overlay_frame()
+            return
+        self.frames += 1
+        self.rendered.emit()
+
+    # -- layers: the scene, a saved image of it, and overlays drawn over either ---------------
+    def _make_layers(self) -> None:
+        """An overlay renderer (layer 1, sharing the camera) and a backdrop renderer in the scene's layer.
+
+        A frame that changes only overlays (selection, hover, picked parts)
+        draws the backdrop, a textured quad holding the last scene image, instead of
+        the scene: about 10 ms instead of a full frame (170 ms for a million
+        triangles on a CPU renderer).
+        """
+        window = self.plotter.render_window
+        window.SetNumberOfLayers(2)
+        self.overlay = vtk.vtkRenderer()
+        self.overlay.SetLayer(1)
+        self.overlay.InteractiveOff()
+        self.overlay.SetActiveCamera(self.renderer.GetActiveCamera())
+        self.backdrop = vtk.vtkRenderer()
+        self.backdrop.SetLayer(0)
+        self.backdrop.InteractiveOff()
+        self.backdrop.SetDraw(0)
+        self._backdrop_texture = vtk.vtkTexture()
+        self._backdrop_image = vtk.vtkImageData()
+        self._backdrop_texture.SetInputData(self._backdrop_image)
+        self.backdrop.SetBackgroundTexture(self._backdrop_texture)
+        self.backdrop.TexturedBackgroundOn()
+        window.AddRenderer(self.backdrop)
+        window.AddRenderer(self.overlay)
+        self._backdrop_fresh = False
+        # any frame that draws the scene (an orbit, a resize) outdates the saved image
+        self.renderer.AddObserver("StartEvent", lambda *_: setattr(self, "_backdrop_fresh", False))
+
+    def _save_backdrop(self) -> None:
+        window = self.plotter.render_window
+        if hasattr(window, "GetReadyForRendering") and not window.GetReadyForRendering():
+            return  # not shown yet: nothing drawn to keep
+        grab = vtk.vtkWindowToImageFilter()
+        grab.SetInput(self.plotter.render_window)
+        grab.SetInputBufferTypeToRGB()
+        grab.ReadFrontBufferOff()
+        grab.ShouldRerenderOff()
+        grab.Update()
+        self._backdrop_image.DeepCopy(grab.GetOutput())
+        self._backdrop_image.Modified()
+        self._backdrop_fresh = True
+
+    def _overlay_frame(self) -> None:
+        """Draw the saved scene image plus the overlays (the scene itself is not drawn)."""
+        window = self.plotter.render_window
+        self.renderer.SetDraw(0)
+        self.backdrop.SetDraw(1)
+        try:
+            window.Render()
+        finally:
+            self.renderer.SetDraw(1)
+            self.backdrop.SetDraw(0)
         self.frames += 1
         self.rendered.emit()
 
@@ -188,7 +255,7 @@ class SceneView(QWidget):
     def grab_array(self) -> np.ndarray:
         """The rendered frame as (height, width, 3) uint8, top row first, in device pixels."""
         self.plotter.render_window.MakeCurrent()
-        return numpy_image(self.plotter.render_window)
+        return numpy_image(self.plotter.render_window, rerender=False)
 
     def pixel_at(self, x: int, y: int) -> tuple[int, int, int]:
         """Colour at widget point (x, y) of the viewport (``self.plotter`` coordinates)."""

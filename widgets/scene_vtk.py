@@ -301,10 +301,11 @@ def set_camera(renderer: vtk.vtkRenderer, scene: Scene, view: str, width: int, h
     renderer.ResetCameraClippingRange()
 
 
-def numpy_image(window: vtk.vtkRenderWindow) -> np.ndarray:
-    """The rendered frame as (height, width, 3) uint8, top row first."""
+def numpy_image(window: vtk.vtkRenderWindow, rerender: bool = True) -> np.ndarray:
+    """The rendered frame as (height, width, 3) uint8, top row first (``rerender``: draw it first)."""
     grab = vtk.vtkWindowToImageFilter()
     grab.SetInput(window)
+    grab.SetShouldRerender(rerender)
     grab.SetInputBufferTypeToRGB()
     grab.ReadFrontBufferOff()
     grab.Update()

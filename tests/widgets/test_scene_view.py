@@ -157,18 +157,23 @@ def test_select_highlights_and_deselect_restores(view):
     assert not view.highlight.actors and np.array_equal(view.grab_array(), before)
 
 
-def test_huge_selection_gets_an_outline_and_a_tint(view, monkeypatch):
+def test_huge_selection_gets_an_outline_drawn_over_the_saved_scene(view, monkeypatch):
     monkeypatch.setattr(highlight_module, "HUGE", 100)
     mesh_actor = next(b.actor for b in view.builder.built if b.paths == (("3",),))
     own = mesh_actor.GetProperty()
+    mesh_before = colour(view, at(view, *MESH))
+    before = view.grab_array()
+    frames = view.frames
     view.session.select([("3",)])
-    view.render_now()
-    assert view.highlight.outlined == [("3",)]
-    assert mesh_actor.GetProperty() is not own and mesh_actor.GetProperty().GetColor() != own.GetColor()
-    tinted = colour(view, at(view, *MESH))
-    assert tinted != (255, 0, 0) and tinted[0] > 150, "red moved towards the highlight colour"
+    # the scene did not change: only the overlay was drawn, over the saved image, at once
+    assert view.frames == frames + 1 and not view._timer.isActive()
+    assert view.highlight.outlined == [("3",)] and mesh_actor.GetProperty() is own
+    after = view.grab_array()
+    changed = np.any(after != before, axis=2)
+    assert changed.sum() > 20 and near(after[changed][0], np.array(HIGHLIGHT) * 255, 20), "an amber outline"
+    assert view.pixel_at(at(view, *MESH).x(), at(view, *MESH).y()) == mesh_before, "the mesh keeps its look"
     view.session.select([])
-    assert mesh_actor.GetProperty() is own, "deselecting gives the actor its own look back"
+    assert np.array_equal(view.grab_array(), before), "deselecting shows the saved scene again"
 
 
 def test_click_selects_what_is_under_the_mouse(view, qtbot):
