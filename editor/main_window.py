@@ -7,6 +7,7 @@ the one :class:`~.session.Session`.
 """
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 from PySide6.QtCore import Qt
@@ -74,7 +75,7 @@ class MainWindow(QMainWindow):
         self.resize(1400, 900)
         self.resizeDocks([props, history], [560, 160], Qt.Orientation.Vertical)  # the properties need the room
         self.resizeDocks([findings], [170], Qt.Orientation.Vertical)
-        self.resizeDocks([self.dock("objectTree"), props], [300, 340], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.dock("objectTree"), props], [300, 430], Qt.Orientation.Horizontal)
         toolbar = getattr(self.scene_view, "toolbar", None)
         if isinstance(toolbar, QToolBar) and toolbar.parent() is not self.scene_view:
             toolbar.setObjectName(toolbar.objectName() or "viewToolbar")
@@ -89,6 +90,8 @@ class MainWindow(QMainWindow):
         self.session.refused.connect(self.show_status)
         self.file_ops.message.connect(self.show_status)
         self.autosave.failed.connect(self.show_status)
+        self.scene_view.build_started.connect(partial(self.statusBar().showMessage, "Building view…"))
+        self.scene_view.build_finished.connect(self.statusBar().clearMessage)
         self.session.undo_stack.cleanChanged.connect(self._clean_changed)
         self.session.replaced.connect(self.update_title)
         self.file_ops.saved.connect(self.update_title)

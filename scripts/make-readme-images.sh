@@ -10,3 +10,11 @@ CORPUS="${THREEDMF_CORPUS:-../shared/corpus}"
 if [ -f "$CORPUS/jwwalker_Quesa__quesa.3dmf" ]; then
     "$CLI" render "$CORPUS/jwwalker_Quesa__quesa.3dmf" -o docs/images/quesa-logo.png --size 320x320 --aa
 fi
+# The editor window on the same scene (needs an X display: a virtual one when xvfb-run is installed)
+if [ -f "$CORPUS/jwwalker_Quesa__quesa.3dmf" ]; then
+    RUN=()
+    if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then
+        RUN=(xvfb-run -a -s "-screen 0 1920x1080x24 -nolisten tcp")
+    fi
+    "${RUN[@]}" "${VENV:-.venv}/bin/python" scripts/editor_screenshot.py "$CORPUS/jwwalker_Quesa__quesa.3dmf" docs/images/editor.png
+fi

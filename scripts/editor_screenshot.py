@@ -1,0 +1,58 @@
+"""Save a screenshot of the editor window on a scene (for the README).
+
+    xvfb-run -a -s "-screen 0 1920x1080x24" .venv/bin/python scripts/editor_screenshot.py FILE OUT.png [PATH]
+
+Opens FILE in a 1400x860 main window with temporary settings, selects the
+object at PATH (default: the first geometry) so the tree, the 3D view and the
+property panel all show it, and grabs the whole window.
+"""
+from __future__ import annotations
+
+import sys
+import tempfile
+from pathlib import Path
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) < 2:
+        print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
+        return 2
+    source, out = Path(argv[0]), Path(argv[1])
+    from PySide6.QtCore import QSettings, QStandardPaths
+    from PySide6.QtWidgets import QApplication
+
+    QStandardPaths.setTestModeEnabled(True)  # never the user's own settings or recovery folder
+    app = QApplication.instance() or QApplication([])
+    from threedmf.editor.main_window import MainWindow
+    from threedmf.editor.settings import Settings
+
+    with tempfile.TemporaryDirectory() as tmp:
+        settings = Settings(QSettings(str(Path(tmp) / "settings.ini"), QSettings.Format.IniFormat))
+        window = MainWindow(settings=settings, autosave_dir=Path(tmp) / "recovery")
+        window.resize(1400, 860)
+        window.show()
+        done = []
+        window.file_ops.opened.connect(done.append)
+        window.file_ops.open_path(source, ask=False)
+        while not done:
+            app.processEvents()
+        doc = window.session.doc
+        if len(argv) > 2:
+            target = tuple(argv[2].split("/"))
+        else:
+            target = next((p for p, n in doc.walk() if n.category == "geometry"), ("0",))
+        window.session.select([target])
+        window.object_tree.reveal(target)
+        for _ in range(30):
+            app.processEvents()
+        window.scene_view.render_now()
+        app.processEvents()
+        window.grab().save(str(out))
+        window.file_ops.ask_save = lambda name: "discard"
+        window.close()
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
