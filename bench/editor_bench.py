@@ -185,7 +185,8 @@ def bench_open_many(app, n_objects: int) -> None:
     """(c) Open a file of ``n_objects`` small objects as the editor does: background Loader, then the view.
 
     Reports the longest gap between 10 ms heartbeat ticks (an event-loop stall) while reading in the
-    background, and while the view builds the new document, and the time to the first frame.
+    background, while the view builds the new document (in its own worker when the document is big),
+    and while it installs the actors and draws the first frame; and the time to that first frame.
     """
     try:
         from threedmf.editor.loader import Loader
@@ -210,6 +211,7 @@ def bench_open_many(app, n_objects: int) -> None:
         view.plotter.setFixedSize(WIDTH, HEIGHT)
         for _ in range(20):
             app.processEvents()
+        view.render_now()  # the window has drawn its empty view before a file is opened, as in the editor
         ticks: list[float] = []
         heartbeat = QTimer()
         heartbeat.setInterval(10)
@@ -217,6 +219,8 @@ def bench_open_many(app, n_objects: int) -> None:
         loader = Loader()
         got: dict = {}
         loader.finished.connect(lambda doc: got.setdefault("doc", (doc, time.perf_counter())))
+        marks: dict[str, float] = {}
+        view.build_finished.connect(lambda: marks.setdefault("built", time.perf_counter()))
         heartbeat.start()
         t0 = time.perf_counter()
         loader.load(str(path))
@@ -225,20 +229,33 @@ def bench_open_many(app, n_objects: int) -> None:
             if time.perf_counter() - t0 > 300:
                 raise RuntimeError("loading did not finish")
         doc, t_loaded = got["doc"]
-        read_stall = max(np.diff([t0] + [t for t in ticks if t <= t_loaded]), default=0.0) * 1000
-        frames = view.frames
-        session.set_document(doc)
-        while view.frames == frames:
+        session.set_document(doc)  # the view starts its build from a zero-delay timer
+        while not view.building and "built" not in marks:
             app.processEvents()
-        t_frame = time.perf_counter()
+        background = view.building
+        t_build = time.perf_counter()
+        while view.building:
+            app.processEvents()
+            if time.perf_counter() - t0 > 300:
+                raise RuntimeError("building did not finish")
+        t_frame = marks.get("built", time.perf_counter())  # build_finished comes after the first frame
         for _ in range(5):
             app.processEvents()
+        time.sleep(0.03)  # one more tick after the first frame
+        app.processEvents()
         heartbeat.stop()
-        after = [t for t in ticks if t > t_loaded] + [time.perf_counter()]
-        build_stall = max(np.diff([t_loaded] + after), default=0.0) * 1000
+
+        def stall(start: float, stop: float) -> float:
+            inside = [t for t in ticks if start < t < stop]
+            return max(np.diff([start] + inside + [stop]), default=0.0) * 1000
+
+        before = max([t for t in ticks if t < t_frame], default=t_loaded)
+        after = min([t for t in ticks if t > t_frame], default=time.perf_counter())
         print(f"  (c) {n_objects:,} objects: read in the background {t_loaded - t0:.2f} s (longest stall "
-              f"{read_stall:.0f} ms), first frame {t_frame - t0:.2f} s after starting; the view's rebuild "
-              f"stalls the event loop {build_stall:.0f} ms ({len(view.builder.built)} actors)")
+              f"{stall(t0, t_loaded):.0f} ms); view built {'in a worker' if background else 'on the UI thread'} "
+              f"in {before - t_loaded:.2f} s (longest stall {stall(t_loaded, before):.0f} ms); install + first frame "
+              f"{(after - before) * 1000:.0f} ms (install {view.last_update_ms:.0f} ms); first frame "
+              f"{t_frame - t0:.2f} s after starting ({len(view.builder.built)} actors)")
         loader.wait()
         view.shutdown()
         window.close()

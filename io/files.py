@@ -34,23 +34,29 @@ def read_bytes(data: bytes, name: str = "") -> Document:
     kind = detect_encoding(data)
     if kind is None:
         raise ThreeDMFError("not a 3DMF file (it starts with neither '3DMF' nor '3DMetafile')", Location(offset=0, line=1, column=1) if _looks_text(data) else Location(offset=0))
-    with _no_gc():
+    with _no_gc(freeze=True):
         return _read(kind, data)
 
 
 @contextmanager
-def _no_gc():
+def _no_gc(freeze: bool = False):
     """Pause the cyclic garbage collector while building a tree.
 
     A reader makes hundreds of thousands of nodes and no reference cycles;
     the collector would rescan them all at every generation threshold, which
-    costs as much as the parsing itself.
+    costs as much as the parsing itself.  With ``freeze`` the new objects are
+    then moved out of the collector's reach (``gc.freeze``): otherwise its
+    first pass after re-enabling scans them all at once, holding the GIL for
+    over a second with 100k objects (the window of a background load stalls).
+    They are still freed by reference counting when the document goes.
     """
     was_enabled = gc.isenabled()
     gc.disable()
     try:
         yield
     finally:
+        if freeze:
+            gc.freeze()
         if was_enabled:
             gc.enable()
 

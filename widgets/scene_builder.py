@@ -10,10 +10,18 @@ A change of material alone (a colour edit, the fill override) does not touch
 geometry: the actor keeps its polydata and normals and only gets a new
 vtkProperty (or, in a merged actor, new values in its per-cell colour array),
 so recolouring a million-triangle mesh costs no more than recolouring a box.
+
+A whole-scene build is split in two so that a big document can be built off
+the UI thread: :meth:`SceneBuilder.prepare` does all the data work (grouping,
+merging, polydata, normals, actors and mappers that no renderer knows yet)
+and may run in a worker thread; :meth:`SceneBuilder.install` only hands the
+finished actors to the renderer (a few milliseconds) and must run on the UI
+thread.  :meth:`SceneBuilder.build_scene` is the two in a row.
 """
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -51,6 +59,22 @@ class _Built:
         return None
 
 
+@dataclass
+class Prepared:
+    """A scene's actors, made but not yet in any renderer (see :meth:`SceneBuilder.prepare`)."""
+
+    scene: Scene
+    built: list[_Built]
+    fill_override: int | None  # the view options the actors were styled with; install restyles if they changed
+    file_lights: bool
+    bounds: tuple | None = None  # Scene.bounds(), computed in one numpy pass
+    seconds: float = 0.0  # how long prepare took
+
+
+class Cancelled(Exception):
+    """prepare() was told to stop: a newer document superseded this build, or the view closed."""
+
+
 class SceneBuilder:
     def __init__(self, renderer: vtk.vtkRenderer, fill_override: int | None = None,
                  is_hidden: Callable[[tuple], bool] | None = None):
@@ -70,15 +94,51 @@ class SceneBuilder:
         return self.build_scene(evaluate(doc))
 
     def build_scene(self, scene: Scene) -> Scene:
+        self.install(self.prepare(scene))
+        return scene
+
+    def prepare(self, scene: Scene, cancelled: Callable[[], bool] | None = None) -> Prepared:
+        """Every actor of ``scene``, made without touching the renderer: safe in a worker thread.
+
+        The view options (fill override, file lights, hidden paths) are read once at the start;
+        :meth:`install` restyles if the first two changed meanwhile.  ``cancelled`` is polled between
+        actors: when it returns True, :class:`Cancelled` is raised and nothing is kept.
+        """
+        t0 = time.perf_counter()
+        fill, file_lights = self.fill_override, self.file_lights
+        built = []
+        for group in self._groups(scene):
+            if cancelled is not None and cancelled():
+                raise Cancelled
+            built.append(self._make(group, scene, fill, file_lights))
+        bounds = _bounds(scene)
+        return Prepared(scene, built, fill, file_lights, bounds, time.perf_counter() - t0)
+
+    def install(self, prepared: Prepared) -> Scene:
+        """Show prepared actors in place of the current ones (UI thread; only renderer calls)."""
+        self.clear()
+        scene = prepared.scene
+        # the view's camera code calls scene.bounds(), a Python loop over every item (0.8 s for 100k
+        # items, on the UI thread); the value prepare computed in one numpy pass answers instead
+        bounds = prepared.bounds
+        scene.bounds = lambda: bounds
+        self.scene = scene
+        self.built = prepared.built
+        restyle = prepared.fill_override != self.fill_override or prepared.file_lights != self.file_lights
+        self._set_lights(scene)
+        for b in self.built:
+            self.renderer.AddViewProp(b.actor)
+            if restyle:
+                self._restyle(b)
+        self.last_rebuilt, self.last_restyled = len(self.built), 0
+        return scene
+
+    def clear(self) -> None:
+        """Take every actor out of the renderer and forget the scene (the view shows nothing)."""
         for b in self.built:
             self.renderer.RemoveViewProp(b.actor)
         self.built = []
-        self.scene = scene
-        for group in self._groups(scene):
-            self._add(group)
-        self._set_lights(scene)
-        self.last_rebuilt, self.last_restyled = len(self.built), 0
-        return scene
+        self.scene = Scene()  # empty, not None: the camera code keeps working while a build runs
 
     def update(self, doc) -> int:
         """Re-evaluate ``doc``; rebuild the actors whose items differ. Returns how many actors changed."""
@@ -105,7 +165,7 @@ class SceneBuilder:
                     restyled += how
                     continue
                 self.renderer.RemoveViewProp(previous.actor)
-            keep.append(self._add(group, register=False))
+            keep.append(self._add(group))
             rebuilt += 1
         for gone in old.values():
             self.renderer.RemoveViewProp(gone.actor)
@@ -160,29 +220,40 @@ class SceneBuilder:
         singles: list[list[tuple[int, DrawItem]]] = []
         merged: dict[tuple, list[tuple[int, DrawItem]]] = {}
         hidden = self.is_hidden
+        last_look, last_group = None, None  # neighbours usually look alike: skip the dict lookup then
         for i, item in enumerate(scene.items):
-            if len(item.points) == 0 or len(item.cells) == 0:
+            n_cells = len(item.cells)
+            if n_cells == 0 or len(item.points) == 0:
                 continue
             if hidden is not None and hidden(item.path):
                 continue
-            if item.image is None and len(item.cells) < MERGE_BELOW and item.texture is None:
-                merged.setdefault(look_of(item), []).append((i, item))
+            if n_cells < MERGE_BELOW and item.image is None and item.texture is None:
+                look = look_of(item)
+                if look != last_look:
+                    last_look, last_group = look, merged.setdefault(look, [])
+                last_group.append((i, item))
             else:
                 singles.append([(i, item)])
         return singles + list(merged.values())
 
-    def _add(self, group: list[tuple[int, DrawItem]], register: bool = True) -> _Built:
-        if len(group) == 1:
-            i, item = group[0]
-            actor = marker_actor(item) if item.image is not None else item_actor(item, i, self.fill_override)
-        else:
-            actor = item_actor(merge_items([it for _, it in group]), -1, self.fill_override, [i for i, _ in group])
-        self._ambient(actor, group[0][1])
-        self.renderer.AddViewProp(actor)
-        built = _Built(actor, tuple(item.path for _, item in group), [item for _, item in group], [i for i, _ in group])
-        if register:
-            self.built.append(built)
+    def _add(self, group: list[tuple[int, DrawItem]]) -> _Built:
+        built = self._make(group, self.scene, self.fill_override, self.file_lights)
+        self.renderer.AddViewProp(built.actor)
         return built
+
+    @staticmethod
+    def _make(group: list[tuple[int, DrawItem]], scene: Scene, fill: int | None, file_lights: bool) -> _Built:
+        """One group's actor, styled, not yet in a renderer (no ``self`` state: runs in a worker thread too)."""
+        indices = [i for i, _ in group]
+        items = [item for _, item in group]
+        if len(group) == 1:
+            item = items[0]
+            actor = marker_actor(item) if item.image is not None else item_actor(item, indices[0], fill)
+        else:
+            actor = item_actor(merge_items(items), -1, fill, indices)
+        if file_lights:
+            apply_ambient(actor, scene, items[0].material.ambient)
+        return _Built(actor, tuple(item.path for item in items), items, indices)
 
     def _ambient(self, actor, first: DrawItem) -> None:
         if self.file_lights:
@@ -235,6 +306,15 @@ class SceneBuilder:
             self.renderer.AutomaticLightCreationOff()
             self._lights = [head]
         self._light_items = list(scene.lights)
+
+
+def _bounds(scene: Scene) -> tuple | None:
+    """Scene.bounds() (every item, hidden ones too), with one concatenation instead of a loop of reductions."""
+    pts = [it.points for it in scene.items if len(it.points)]
+    if not pts:
+        return None
+    allpts = np.concatenate(pts) if len(pts) > 1 else pts[0]
+    return allpts.min(axis=0), allpts.max(axis=0)
 
 
 def _lights_of(renderer: vtk.vtkRenderer) -> list[vtk.vtkLight]:

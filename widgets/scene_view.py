@@ -8,14 +8,24 @@ items, ``selection_changed`` redraws the highlight.  Work arriving in one
 event-loop turn (a spin-box drag) is done once, in a zero-delay timer, and
 followed by exactly one synchronous VTK render.
 
+A big new document (``replaced``) is evaluated and its actors made in a
+worker thread (SceneBuilder.prepare), so opening 100k objects does not freeze
+the window: the view is empty meanwhile (``building`` is True), then the
+actors are installed and one frame rendered (``build_finished``).  Edits that
+arrive during the build are applied after it; a newer document supersedes it.
+
 Shortcuts (active while the view has focus): Home or A fit all, F fit the
 selection, 1-7 front/back/left/right/top/bottom/iso, 0 the file's first
 camera, O orthographic on/off, Ctrl++ / Ctrl+- zoom (the standard zoom keys).
 """
 from __future__ import annotations
 
+import gc
 import math
+import sys
+import threading
 import time
+from contextlib import contextmanager
 
 import numpy as np
 import vtk
@@ -23,21 +33,115 @@ from PySide6.QtCore import QEvent, QObject, QPoint, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import QMenu, QToolBar, QVBoxLayout, QWidget
 from pyvistaqt import QtInteractor
+from threedmf.model.scene import evaluate
 from threedmf.model.selection import PartRef
 
 from .highlight import SelectionHighlight
 from .offscreen import DEFAULT_BACKGROUND
-from .scene_builder import SceneBuilder
+from .scene_builder import Cancelled, SceneBuilder
 from .scene_vtk import VIEWS, numpy_image, set_camera
 
 CLICK_SLOP = 4  # pixels a press may travel and still be a click (more is a camera drag)
 VIEW_KEYS = {"front": "1", "back": "2", "left": "3", "right": "4", "top": "5", "bottom": "6", "iso": "7"}
 FILLS = [("As in file", None), ("Filled", 0), ("Edges", 1), ("Points", 2)]
 PART_KIND = {"triangles": "face", "lines": "edge", "points": "vertex"}
+RANK = {None: 0, "visibility": 1, "update": 2, "full": 3}
+BACKGROUND_NODES = 2000  # a new document with more nodes than this is built in a worker thread...
+BACKGROUND_VALUES = 600_000  # ...and so is one whose arrays hold more numbers (about 200k triangles)
+
+
+def is_large(doc, nodes: int = BACKGROUND_NODES, values: int = BACKGROUND_VALUES) -> bool:
+    """Whether building ``doc`` would stall the window noticeably; looks at no more than ``nodes`` nodes."""
+    total = 0
+    for count, node in enumerate(doc.nodes()):
+        if count >= nodes:
+            return True
+        for value in node.fields.values():
+            if isinstance(value, np.ndarray):
+                total += value.size
+        if total > values:
+            return True
+    return False
+
+
+class _BuildRelay(QObject):
+    """Carries a worker's result to the UI thread (a queued signal); outlives the view if need be."""
+
+    done = Signal(int, object)  # build id, Prepared or the exception that stopped it
+
+
+class _Build:
+    """One background build: its id, how to stop it, and its result once made."""
+
+    def __init__(self, build_id: int, relay: _BuildRelay):
+        self.id = build_id
+        self.relay = relay
+        self.cancel = threading.Event()
+        self.result = None  # Prepared or an exception, set by the worker before it signals
+        self.thread: threading.Thread | None = None
+
+
+_ABANDONED: list[_Build] = []  # superseded builds still running: their relays must not die in the worker
+BUILD_SWITCH_INTERVAL = 1e-5  # seconds; see _prompt_switching
+_switching = {"depth": 0, "saved": None}
+_switching_lock = threading.Lock()
+
+
+@contextmanager
+def _prompt_switching():
+    """A short GIL switch interval while a build runs, so the UI thread's turn comes within milliseconds.
+
+    numpy releases and retakes the GIL inside many tiny calls (``np.arange`` in every tessellated
+    object).  Each release wakes the waiting UI thread, which loses the race for the lock and starts
+    its 5 ms wait afresh, so it never asks for the GIL to be handed over: measured, the window froze
+    for 1-4 s during a 100k-object evaluation.  With a 10 microsecond interval its wait runs out
+    between two releases and CPython hands the GIL over; the worker's own speed was unchanged.
+    """
+    with _switching_lock:
+        if _switching["depth"] == 0:
+            _switching["saved"] = sys.getswitchinterval()
+            sys.setswitchinterval(BUILD_SWITCH_INTERVAL)
+        _switching["depth"] += 1
+    try:
+        yield
+    finally:
+        with _switching_lock:
+            _switching["depth"] -= 1
+            if _switching["depth"] == 0:
+                sys.setswitchinterval(_switching["saved"])
+
+
+def _build_in_background(builder: SceneBuilder, doc, build: _Build) -> None:
+    """Worker thread: evaluate the document and make its actors; no renderer is touched.
+
+    The cyclic collector is paused meanwhile and the new objects frozen after (as the reader does):
+    a full collection over a million new scene objects holds the GIL, and so freezes the window,
+    for 150-250 ms each time.  Draw items hold no reference cycles; reference counting frees them.
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        with _prompt_switching():
+            scene = evaluate(doc)
+            if build.cancel.is_set():
+                return
+            build.result = builder.prepare(scene, build.cancel.is_set)
+    except Cancelled:
+        return
+    except Exception as exc:  # an edit raced the evaluation, or a defect: the UI thread builds instead
+        build.result = exc
+    finally:
+        gc.freeze()
+        if was_enabled:
+            gc.enable()
+    if not build.cancel.is_set():
+        build.relay.done.emit(build.id, build.result)
 
 
 class SceneView(QWidget):
     rendered = Signal()  # after every frame the view renders (the bench waits on it)
+    build_started = Signal()  # a new document is being built in the background (the view is empty meanwhile)
+    build_finished = Signal()  # ... and is now drawn
 
     def __init__(self, session, parent: QWidget | None = None):
         super().__init__(parent)
@@ -59,6 +163,11 @@ class SceneView(QWidget):
         self._press: tuple[QPoint, Qt.KeyboardModifier] | None = None
         self._ortho = False
         self._camera_index: int | None = None
+        self.building = False  # a background build of the session's document is running
+        self.background_builds = True  # False: always build on the UI thread
+        self._build: _Build | None = None
+        self._build_ids = 0
+        self._after_build: str | None = None  # work requested during the build, done after it
 
         self.toolbar = QToolBar("View", self)
         self.toolbar.setObjectName("sceneViewToolbar")
@@ -71,10 +180,10 @@ class SceneView(QWidget):
         self.plotter.installEventFilter(self)
 
         session.changed.connect(lambda change: self._request("update"))
-        session.replaced.connect(lambda: self._request("full"))
+        session.replaced.connect(self._on_replaced)
         session.visibility_changed.connect(lambda: self._request("visibility"))
         session.selection_changed.connect(self._on_selection)
-        self._rebuild()
+        self._replace()
 
     # -- actions ---------------------------------------------------------------------------
     def _action(self, text: str, slot, shortcuts=(), checkable: bool = False, name: str = "") -> QAction:
@@ -129,8 +238,7 @@ class SceneView(QWidget):
 
     # -- session signals -------------------------------------------------------------------
     def _request(self, what: str) -> None:
-        rank = {None: 0, "visibility": 1, "update": 2, "full": 3}
-        if rank[what] > rank[self._pending]:
+        if RANK[what] > RANK[self._pending]:
             self._pending = what
         self._timer.start()
 
@@ -147,8 +255,12 @@ class SceneView(QWidget):
         pending, self._pending = self._pending, None
         t0 = time.perf_counter()
         if pending == "full":
-            self._rebuild()
+            self._replace()
             return
+        if self.building and pending is not None:  # the scene is not there yet: do it after the build
+            if RANK[pending] > RANK[self._after_build]:
+                self._after_build = pending
+            pending = None
         if pending == "update":
             self.builder.update(self.session.doc)
             self._refresh_cameras()
@@ -159,8 +271,76 @@ class SceneView(QWidget):
         self.last_update_ms = (time.perf_counter() - t0) * 1000
         self._render()
 
+    def _on_replaced(self) -> None:
+        self._abandon_build()  # its document is gone: its result must never be shown
+        self._request("full")
+
+    def _replace(self) -> None:
+        """A new document: built here when small, else in a worker thread while the window runs on."""
+        self._abandon_build()
+        if self.background_builds and is_large(self.session.doc):
+            self._start_build()
+        else:
+            self._rebuild()
+
+    def _start_build(self) -> None:
+        # the old actors go at once: picking them would name paths of the previous document
+        self.builder.clear()
+        self.highlight.show(self.session.selection.paths)
+        self._build_ids += 1
+        build = _Build(self._build_ids, _BuildRelay())
+        build.relay.done.connect(self._on_built)
+        build.thread = threading.Thread(target=_build_in_background, args=(self.builder, self.session.doc, build),
+                                        name="SceneView build", daemon=True)
+        self._build, self.building, self._after_build = build, True, None
+        self._render()  # before the worker starts: a frame's Python callbacks would share the GIL with it
+        build.thread.start()
+        self.build_started.emit()
+
+    def _on_built(self, build_id: int, result) -> None:
+        """The worker's result (queued to the UI thread): install it unless a newer build replaced it."""
+        build = self._build
+        if build is None or build.id != build_id:
+            return
+        self._build, self.building = None, False
+        after, self._after_build = self._after_build, None
+        if result is None or isinstance(result, BaseException):
+            self._rebuild()  # the document changed under the worker (or evaluation failed): build it here
+        else:
+            t0 = time.perf_counter()
+            self.builder.install(result)
+            self.last_update_ms = (time.perf_counter() - t0) * 1000
+            self._show_scene(result.scene)
+        self.build_finished.emit()
+        if after is not None and self.builder.scene is not None:
+            self._request(after)
+
+    def wait_build(self, timeout: float | None = None) -> bool:
+        """Block until a running background build is installed (tests, render_now); False on timeout."""
+        build = self._build
+        if build is None:
+            return True
+        build.thread.join(timeout)
+        if build.thread.is_alive():
+            return False
+        self._on_built(build.id, build.result)
+        return True
+
+    def _abandon_build(self) -> None:
+        """Stop caring about a running build: it stops at its next check and its result is dropped."""
+        build = self._build
+        if build is None:
+            return
+        build.cancel.set()
+        build.relay.done.disconnect(self._on_built)
+        _ABANDONED[:] = [b for b in _ABANDONED if b.thread.is_alive()] + [build]
+        self._build, self.building = None, False
+
     def _rebuild(self) -> None:
-        scene = self.builder.build(self.session.doc)
+        self._show_scene(self.builder.build(self.session.doc))
+
+    def _show_scene(self, scene) -> None:
+        """Background, highlight, cameras and a reset view for a newly built scene, then one frame."""
         color = scene.clear_color[1:4] if scene.clear_color is not None else DEFAULT_BACKGROUND
         self.renderer.SetBackground(*color)
         self.highlight.show(self.session.selection.paths)
@@ -246,7 +426,9 @@ class SceneView(QWidget):
 
     # -- rendering for tests and benches ---------------------------------------------------
     def render_now(self) -> None:
-        """Finish any pending scene work and render synchronously."""
+        """Finish any pending scene work (waiting for a background build) and render synchronously."""
+        if self.building:
+            self.wait_build()
         if self._pending is not None or self._timer.isActive():
             self._flush()
         else:
@@ -478,5 +660,6 @@ class SceneView(QWidget):
 
     def shutdown(self) -> None:
         """Release the OpenGL resources (call before the widget goes away)."""
+        self._abandon_build()
         self._timer.stop()
         self.plotter.close()

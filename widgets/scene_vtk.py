@@ -179,9 +179,20 @@ def look_of(item: DrawItem) -> tuple:
 
 
 def merge_items(items: list[DrawItem]) -> DrawItem:
+    """One item drawing all of ``items`` (alike looks), each one's cells tagged by ``member_cells``.
+
+    Built with whole-array operations (lengths, ``np.repeat`` over them, one concatenation per
+    array): 100k small items merge in well under a second, and no single step holds the GIL long.
+    """
     first = items[0]
-    offsets = np.cumsum([0] + [len(it.points) for it in items[:-1]])
-    cells = np.concatenate([np.asarray(it.cells) + off for it, off in zip(items, offsets)])
+    n = len(items)
+    n_points = np.fromiter((len(it.points) for it in items), np.int64, n)
+    n_cells = np.fromiter((len(it.cells) for it in items), np.int64, n)
+    offsets = np.zeros(n, np.int64)
+    np.cumsum(n_points[:-1], out=offsets[1:])
+    cells = np.concatenate([it.cells for it in items])
+    shift = np.repeat(offsets, n_cells)
+    cells = cells + (shift[:, None] if cells.ndim == 2 else shift)
     merged = DrawItem(path=(), type_name="(merged)", kind=first.kind, points=np.concatenate([it.points for it in items]),
                       cells=cells, cell_parts=np.concatenate([it.cell_parts for it in items]),
                       point_parts=np.concatenate([it.point_parts for it in items]), material=first.material,
@@ -189,12 +200,20 @@ def merge_items(items: list[DrawItem]) -> DrawItem:
     if first.point_colors is not None:
         merged.point_colors = np.concatenate([it.point_colors for it in items])
     else:  # each item's own colours, or its diffuse colour on every cell
-        merged.cell_colors = np.concatenate([it.cell_colors if it.cell_colors is not None
-                                             else np.broadcast_to(np.asarray(it.material.diffuse, np.float64), (len(it.cells), 3))
-                                             for it in items])
+        own = [k for k, it in enumerate(items) if it.cell_colors is not None]
+        if len(own) == n:
+            merged.cell_colors = np.concatenate([it.cell_colors for it in items])
+        else:
+            colors = np.repeat(np.array([it.material.diffuse for it in items], np.float64), n_cells, axis=0)
+            if own:
+                colors = colors.astype(np.result_type(colors, *(items[k].cell_colors for k in own)), copy=False)
+                starts = np.concatenate([[0], np.cumsum(n_cells)])
+                for k in own:
+                    colors[starts[k]:starts[k + 1]] = items[k].cell_colors
+            merged.cell_colors = colors
     if first.normals is not None:
         merged.normals = np.concatenate([it.normals for it in items])
-    merged.member_cells = [len(it.cells) for it in items]
+    merged.member_cells = n_cells.tolist()
     return merged
 
 
