@@ -196,7 +196,7 @@ def bench_open_many(app, n_objects: int) -> None:
     from PySide6.QtCore import QTimer
     from PySide6.QtWidgets import QMainWindow
     from threedmf.editor.session import Session
-    from threedmf.widgets.scene_view import SceneView
+    from threedmf.widgets.scene_view import UPLOAD_BATCH, SceneView
 
     from bench.render_bench import make_many_objects
 
@@ -251,6 +251,13 @@ def bench_open_many(app, n_objects: int) -> None:
 
         before = max([t for t in ticks if t < t_frame], default=t_loaded)
         after = min([t for t in ticks if t > t_frame], default=time.perf_counter())
+        plain = []
+        for _ in range(3):
+            t = time.perf_counter()
+            view.plotter.render_window.Render()
+            plain.append(time.perf_counter() - t)
+        print(f"  (c) baseline: one frame of the loaded scene costs {median_ms(plain):.0f} ms (every frame of it "
+              f"does, orbiting too); its GPU upload runs before, in batches of {UPLOAD_BATCH:,} cells")
         print(f"  (c) {n_objects:,} objects: read in the background {t_loaded - t0:.2f} s (longest stall "
               f"{stall(t0, t_loaded):.0f} ms); view built {'in a worker' if background else 'on the UI thread'} "
               f"in {before - t_loaded:.2f} s (longest stall {stall(t_loaded, before):.0f} ms); install + first frame "

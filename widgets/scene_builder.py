@@ -32,6 +32,7 @@ from vtk.util.numpy_support import vtk_to_numpy
 
 from .scene_vtk import (
     MERGE_BELOW,
+    MERGE_CAP,
     add_lights,
     apply_ambient,
     item_actor,
@@ -218,9 +219,10 @@ class SceneBuilder:
     def _groups(self, scene: Scene) -> list[list[tuple[int, DrawItem]]]:
         """Items in actor-sized groups: large or textured items alone, small alike ones together."""
         singles: list[list[tuple[int, DrawItem]]] = []
-        merged: dict[tuple, list[tuple[int, DrawItem]]] = {}
+        merged: dict[tuple, list[list[tuple[int, DrawItem]]]] = {}  # look -> its groups, the last one filling
+        filled: dict[tuple, int] = {}  # cells in each look's last group
         hidden = self.is_hidden
-        last_look, last_group = None, None  # neighbours usually look alike: skip the dict lookup then
+        last_look, last_groups = None, None  # neighbours usually look alike: skip the dict lookup then
         for i, item in enumerate(scene.items):
             n_cells = len(item.cells)
             if n_cells == 0 or len(item.points) == 0:
@@ -230,11 +232,15 @@ class SceneBuilder:
             if n_cells < MERGE_BELOW and item.image is None and item.texture is None:
                 look = look_of(item)
                 if look != last_look:
-                    last_look, last_group = look, merged.setdefault(look, [])
-                last_group.append((i, item))
+                    last_look, last_groups = look, merged.setdefault(look, [[]])
+                if filled.get(look, 0) + n_cells > MERGE_CAP and last_groups[-1]:
+                    last_groups.append([])  # a merged actor stays small enough to upload within a frame
+                    filled[look] = 0
+                last_groups[-1].append((i, item))
+                filled[look] = filled.get(look, 0) + n_cells
             else:
                 singles.append([(i, item)])
-        return singles + list(merged.values())
+        return singles + [group for groups in merged.values() for group in groups]
 
     def _add(self, group: list[tuple[int, DrawItem]]) -> _Built:
         built = self._make(group, self.scene, self.fill_override, self.file_lights)

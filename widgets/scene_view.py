@@ -138,6 +138,23 @@ def _build_in_background(builder: SceneBuilder, doc, build: _Build) -> None:
         build.relay.done.emit(build.id, build.result)
 
 
+UPLOAD_BATCH = 60_000  # cells uploaded to the GPU per event-loop turn when a big scene first appears
+
+
+def upload_batches(built) -> list[list]:
+    """The built actors in batches of about UPLOAD_BATCH cells (one batch each turn of the event loop)."""
+    batches: list[list] = [[]]
+    cells = 0
+    for b in built:
+        n = sum(len(item.cells) for item in b.items)
+        if batches[-1] and cells + n > UPLOAD_BATCH:
+            batches.append([])
+            cells = 0
+        batches[-1].append(b.actor)
+        cells += n
+    return [batch for batch in batches if batch]
+
+
 class SceneView(QWidget):
     rendered = Signal()  # after every frame the view renders (the bench waits on it)
     build_started = Signal()  # a new document is being built in the background (the view is empty meanwhile)
@@ -168,6 +185,7 @@ class SceneView(QWidget):
         self._build: _Build | None = None
         self._build_ids = 0
         self._after_build: str | None = None  # work requested during the build, done after it
+        self._staging = None  # (scene, actor batches) still to upload after a background build
 
         self.toolbar = QToolBar("View", self)
         self.toolbar.setObjectName("sceneViewToolbar")
@@ -297,37 +315,95 @@ class SceneView(QWidget):
         build.thread.start()
         self.build_started.emit()
 
-    def _on_built(self, build_id: int, result) -> None:
+    def _on_built(self, build_id: int, result, staged: bool = True) -> None:
         """The worker's result (queued to the UI thread): install it unless a newer build replaced it."""
         build = self._build
         if build is None or build.id != build_id:
             return
-        self._build, self.building = None, False
-        after, self._after_build = self._after_build, None
+        self._build = None
         if result is None or isinstance(result, BaseException):
+            self.building = False
             self._rebuild()  # the document changed under the worker (or evaluation failed): build it here
+            self._build_done()
+            return
+        t0 = time.perf_counter()
+        self.builder.install(result)
+        self.last_update_ms = (time.perf_counter() - t0) * 1000
+        batches = upload_batches(self.builder.built)
+        self._staging = (result.scene, batches)
+        for batch in batches:
+            for actor in batch:
+                actor.VisibilityOff()
+        if staged:
+            QTimer.singleShot(0, self._upload_next)
         else:
-            t0 = time.perf_counter()
-            self.builder.install(result)
-            self.last_update_ms = (time.perf_counter() - t0) * 1000
-            self._show_scene(result.scene)
+            while self._staging is not None:
+                self._upload_next()
+
+    def _upload_next(self) -> None:
+        """Upload one batch of a new scene's actors to the GPU, drawn in a tiny hidden viewport.
+
+        A first frame of 100k objects spends most of its time copying their
+        geometry to the GPU; done all at once it holds the event loop for a
+        quarter of a second.  Batch by batch, each event-loop turn stays short,
+        and the saved image of the empty view stays on screen meanwhile.
+        """
+        if self._staging is None:
+            return
+        scene, batches = self._staging
+        if batches:
+            batch = batches.pop(0)
+            for actor in batch:
+                actor.VisibilityOn()
+            if len(batches) or len(batch) < len(self.builder.built):
+                cullers = self.renderer.GetCullers()
+                kept = [cullers.GetItemAsObject(i) for i in range(cullers.GetNumberOfItems())]
+                cullers.RemoveAllItems()  # the coverage culler would skip (and so not upload) everything
+                self.renderer.SetViewport(0.0, 0.0, 0.002, 0.002)
+                self.backdrop.SetDraw(1)
+                try:
+                    self.plotter.render_window.Render()
+                finally:
+                    self.renderer.SetViewport(0.0, 0.0, 1.0, 1.0)
+                    self.backdrop.SetDraw(0)
+                    for culler in kept:
+                        cullers.AddItem(culler)
+                for actor in batch:
+                    actor.VisibilityOff()  # the next batch's warm-up draws only its own actors
+            if batches:
+                QTimer.singleShot(0, self._upload_next)
+                return
+            for b in self.builder.built:
+                b.actor.VisibilityOn()
+        self._staging = None
+        self.building = False
+        self._show_scene(scene)
+        self._build_done()
+
+    def _build_done(self) -> None:
         self.build_finished.emit()
+        after, self._after_build = self._after_build, None
         if after is not None and self.builder.scene is not None:
             self._request(after)
 
     def wait_build(self, timeout: float | None = None) -> bool:
         """Block until a running background build is installed (tests, render_now); False on timeout."""
+        while self._staging is not None:  # installed, still uploading: finish now
+            self._upload_next()
         build = self._build
         if build is None:
             return True
         build.thread.join(timeout)
         if build.thread.is_alive():
             return False
-        self._on_built(build.id, build.result)
+        self._on_built(build.id, build.result, staged=False)
         return True
 
     def _abandon_build(self) -> None:
         """Stop caring about a running build: it stops at its next check and its result is dropped."""
+        if self._staging is not None:  # installed but still uploading: the next document replaces it
+            self._staging = None
+            self.building = False
         build = self._build
         if build is None:
             return

@@ -142,6 +142,7 @@ def item_property(item: DrawItem, fill_override: int | None = None, textured: bo
 
 
 MERGE_BELOW = 2000  # items with fewer cells share actors (10k small objects would be 10k actors otherwise)
+MERGE_CAP = 50_000  # cells in one merged actor at most: its first upload to the GPU stays a few ms
 
 
 def marker_actor(item: DrawItem) -> vtk.vtkActor2D:
