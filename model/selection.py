@@ -27,7 +27,7 @@ class PartRef:
 class Selection:
     def __init__(self) -> None:
         self._paths: list[Path] = []
-        self._part: PartRef | None = None
+        self._parts: tuple[PartRef, ...] = ()
         self._listeners: list[Listener] = []
         self._part_listeners: list[Callable[[PartRef | None], None]] = []
 
@@ -44,7 +44,12 @@ class Selection:
 
     @property
     def part(self) -> PartRef | None:
-        return self._part
+        """The picked part (the first, when a box selected several)."""
+        return self._parts[0] if self._parts else None
+
+    @property
+    def parts(self) -> tuple[PartRef, ...]:
+        return self._parts
 
     def __contains__(self, path: Path) -> bool:
         return tuple(path) in self._paths
@@ -83,15 +88,20 @@ class Selection:
     def retain(self, keep: Callable[[Path], bool]) -> None:
         """Drop paths that no longer name an object (after a delete or move)."""
         self.set([p for p in self._paths if keep(p)])
-        if self._part is not None and not keep(self._part.path):
-            self.set_part(None)
+        if self._parts and not all(keep(p.path) for p in self._parts):
+            self.set_parts([p for p in self._parts if keep(p.path)])
 
     def set_part(self, part: PartRef | None) -> None:
-        if part == self._part:
+        self.set_parts(() if part is None else (part,))
+
+    def set_parts(self, parts) -> None:
+        """Faces, edges or vertices picked (a click gives one, a box several); listeners get the first."""
+        parts = tuple(parts)
+        if parts == self._parts:
             return
-        self._part = part
+        self._parts = parts
         for listener in list(self._part_listeners):
-            listener(part)
+            listener(self.part)
 
     # -- listening --------------------------------------------------------------------
     def connect(self, listener: Listener) -> None:

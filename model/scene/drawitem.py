@@ -51,6 +51,7 @@ class DrawItem:
     pick_id: int | None = None
     pick_parts: int = 0
     pickable: bool = True
+    edge_list: np.ndarray | None = None  # (k, 2) vertex pairs: a TriMesh's own edges, which number its edges for picking
     member_cells: list[int] | None = None  # a merged item: how many cells each source item gave
     image: np.ndarray | None = None  # markers: RGBA (top row first) drawn at the projected point
     image_offset: tuple[int, int] = (0, 0)  # pixels from the projected point to the image's upper-left corner

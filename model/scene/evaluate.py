@@ -206,6 +206,8 @@ class _Evaluator:
                     _edge_colors(item, lists["MeshEdges"], own)
                 if "MeshCorners" in lists and item.kind == "triangles":
                     apply_corners(item, lists["MeshCorners"], state.matrix)
+                if node.type.name == "TriMesh" and item.kind == "triangles" and int(node.fields.get("numEdges", 0)):
+                    item.edge_list = np.asarray(node.fields["edges"], np.int64).reshape(-1, 4)[:, :2]
             if node.type.name in ("Marker", "PixmapMarker"):
                 self.marker_image(node, item, path)
             self.scene.items.append(item)
@@ -415,21 +417,27 @@ def material_of(attrs: dict, illumination: str) -> Material:
 
 def resolve_set_list(node: Node) -> dict[int, dict]:
     """Element index -> attributes, following Include/Exclude packing (§4.6)."""
-    f = node.fields
-    n, packing = int(f["nObjects"]), int(f["packing"])
-    indices = [int(i) for i in np.asarray(f["indices"]).tolist()]
     sets = []
     for child in node.children:
         target = _deref(child)
         sets.append(attributes_of(target) if target is not None and target.type is not None else {})
+    return {element: sets[k] for element, k in set_list_members(node).items()}
+
+
+def set_list_members(node: Node) -> dict[int, int]:
+    """Element index (face, vertex...) -> position of its attribute set among the set list's children."""
+    f = node.fields
+    n, packing = int(f["nObjects"]), int(f["packing"])
+    indices = [int(i) for i in np.asarray(f["indices"]).tolist()]
+    count = len(node.children)
     if packing == 0:
-        chosen = indices if indices or len(sets) != n else list(range(n))
+        chosen = indices if indices or count != n else list(range(n))
     elif packing == 1:
         excluded = set(indices)
         chosen = [i for i in range(n) if i not in excluded]
     else:
         return {}
-    return {element: attrs for element, attrs in zip(chosen, sets)}
+    return {element: k for k, element in enumerate(chosen[:count])}
 
 
 def _colors_for(sets: dict[int, dict], parts: np.ndarray, default: np.ndarray) -> np.ndarray | None:

@@ -36,3 +36,14 @@ def test_retain_drops_paths_and_their_part():
     sel.retain(lambda p: p != ("1",))
     assert sel.paths == (("0",),) and sel.part is None
     assert parts == [PartRef(("1",), "face", 4), None]
+
+
+def test_several_parts_from_a_box_and_the_first_as_the_part():
+    sel = Selection()
+    seen = []
+    sel.connect_part(seen.append)
+    parts = [PartRef(("0",), "face", 1), PartRef(("0",), "face", 5)]
+    sel.set_parts(parts)
+    assert sel.parts == tuple(parts) and sel.part == parts[0] and seen == [parts[0]]
+    sel.set_part(None)
+    assert sel.parts == () and seen[-1] is None
