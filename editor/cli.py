@@ -8,6 +8,7 @@ usage problems.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 from pathlib import Path
@@ -53,6 +54,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the file's camera (default; falls back to iso when it has none) or a standard view fitted to the scene")
     s.add_argument("--aa", action="store_true", help="8x multisampling (slower on CPU renderers)")
 
+    s = sub.add_parser("pick", help="what is under a pixel of the image the file's camera shows, nearest first")
+    s.add_argument("file")
+    s.add_argument("--at", required=True, type=_point, metavar="X,Y", help="pixel, 0,0 = top left")
+    s.add_argument("--size", type=_size, default=None, metavar="WxH", help="image size (default: the file's ImageDimensions, else 800x600)")
+    s.add_argument("--pick-id", type=_non_negative, default=None, metavar="N", help="only objects with this PickIDStyle id")
+    s.add_argument("--mode", default="file", choices=["file", "object", "face", "edge", "vertex"],
+                   help="file: parts as the file's PickPartsStyle says (default); or force one part kind")
+    s.add_argument("--view", default="file", choices=["file", "iso", "front", "back", "left", "right", "top", "bottom"],
+                   help="camera, as for render")
+    s.add_argument("--json", action="store_true", help="one JSON object per hit")
+
     s = sub.add_parser("edit", help="open the editor window (on FILE, or on the bundled sample)")
     s.add_argument("file", nargs="?", help="3DMF file to open (default: the bundled sample)")
     return p
@@ -66,6 +78,14 @@ def _size(text: str) -> tuple[int, int]:
     if not (0 < w <= 16384 and 0 < h <= 16384):
         raise argparse.ArgumentTypeError("width and height must be between 1 and 16384")
     return w, h
+
+
+def _point(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y such as 400,300, got {text!r}") from None
+    return x, y
 
 
 def _non_negative(text: str) -> int:
@@ -90,7 +110,7 @@ def _version() -> str:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     handler = {"info": cmd_info, "tree": cmd_tree, "validate": cmd_validate, "convert": cmd_convert,
-               "render": cmd_render, "edit": cmd_edit}[args.command]
+               "render": cmd_render, "pick": cmd_pick, "edit": cmd_edit}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:
@@ -301,6 +321,41 @@ def cmd_render(args) -> int:
     for note in scene.notes:
         print(f"3dmf: {args.file}: note: {note}", file=sys.stderr)
     return EXIT_OK
+
+
+def cmd_pick(args) -> int:
+    doc = _load(args.file)
+    if doc is None:
+        return EXIT_ERRORS
+    try:
+        from threedmf.widgets.offscreen import pick
+    except ImportError as exc:
+        print(f"3dmf: error: picking needs VTK and pyvista ({exc})", file=sys.stderr)
+        return EXIT_ERRORS
+    x, y = args.at
+    try:
+        hits = pick(doc, x, y, args.size, args.view, args.pick_id, args.mode)
+    except ValueError as exc:
+        print(f"3dmf: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except Exception as exc:  # a VTK/driver failure must still be one line
+        print(f"3dmf: error: picking in {args.file} failed ({type(exc).__name__}: {exc})", file=sys.stderr)
+        return EXIT_ERRORS
+    for hit in hits:
+        if args.json:
+            print(json.dumps(hit.as_dict()))
+        else:
+            print(format_hit(hit))
+    return EXIT_OK
+
+
+def format_hit(hit) -> str:
+    """One readable line: path, type, pick ID, part, its vertices, where and how far."""
+    part = "object" if hit.index is None else f"{hit.part} {hit.index}"
+    vertices = f" vertices {','.join(map(str, hit.vertices))}" if hit.vertices else ""
+    pid = "-" if hit.pick_id is None else str(hit.pick_id)
+    x, y, z = hit.position
+    return f"{'/'.join(hit.path)}\t{hit.type_name}\tpick_id {pid}\t{part}{vertices}\tat {x:.6g} {y:.6g} {z:.6g}\tdistance {hit.distance:.6g}"
 
 
 def cmd_edit(args) -> int:

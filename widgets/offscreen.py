@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import os
 
-
 DEFAULT_BACKGROUND = (0.45, 0.47, 0.5)
 
 
@@ -19,13 +18,44 @@ def _prepare_vtk() -> None:
 
 def render(doc, size: tuple[int, int] | None = None, view: str = "file", antialias: bool = False):
     """Evaluate and render ``doc``; returns (height, width, 3) uint8 RGB, top row first, and the scene."""
+    from .scene_vtk import numpy_image
+
+    renderer, window, scene = _stage(doc, size, view, antialias)
+    window.Render()
+    image = numpy_image(window)
+    window.Finalize()
+    return image, scene
+
+
+def pick(doc, x: float, y: float, size: tuple[int, int] | None = None, view: str = "file",
+         pick_id: int | None = None, mode: str = "file"):
+    """Hits under pixel (x, y) (0, 0 = top left) of the image :func:`render` would make, nearest first.
+
+    The camera is set exactly as for rendering, so a pixel showing an object
+    picks that object; nothing is drawn.
+    """
+    from threedmf.model.pick import pick_ray
+
+    from .picking import ray_at
+
+    renderer, window, scene = _stage(doc, size, view, False)
+    width, height = window.GetSize()
+    if not (0 <= x < width and 0 <= y < height):
+        window.Finalize()
+        raise ValueError(f"pixel {x:g},{y:g} is outside the {width}x{height} image")
+    origin, direction, tolerance, slope = ray_at(renderer, x, y)
+    window.Finalize()
+    return pick_ray(scene, origin, direction, pick_id=pick_id, mode=mode, tolerance=tolerance, slope=slope)
+
+
+def _stage(doc, size, view: str, antialias: bool):
+    """Renderer, window and scene set up as the file's camera (or ``view``) shows it."""
     _prepare_vtk()
     import vtk
-
     from threedmf.model.scene import evaluate
 
     from .scene_builder import SceneBuilder
-    from .scene_vtk import numpy_image, set_camera
+    from .scene_vtk import set_camera
 
     scene = evaluate(doc)
     width, height = size or scene.image_size or (800, 600)
@@ -41,10 +71,7 @@ def render(doc, size: tuple[int, int] | None = None, view: str = "file", antiali
     set_camera(renderer, scene, view if scene.cameras or view != "file" else "iso", int(width), int(height))
     if view != "file" or not scene.cameras:
         renderer.ResetCameraClippingRange()
-    window.Render()
-    image = numpy_image(window)
-    window.Finalize()
-    return image, scene
+    return renderer, window, scene
 
 
 def write_png(image, path) -> None:
