@@ -58,6 +58,9 @@ class Console(QWidget):
 
         self.namespace: dict = {"__name__": "__console__", "session": session, "window": window,
                                 "selection": session.selection, "push": session.push, "model": model}
+        view = getattr(window, "scene_view", None)
+        if view is not None:  # picking from scripts: pick(x, y, pick_id=None), pick_ray(origin, direction, pick_id=None)
+            self.namespace.update(pick=view.pick, pick_ray=view.pick_ray)
         self._bind()
         session.replaced.connect(self._bind)
         self.interpreter = _Interpreter(self.namespace)

@@ -22,6 +22,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 from threedmf.widgets.findings_view import FindingsView
+from threedmf.widgets.hit_list import HitList
 from threedmf.widgets.object_tree import ObjectTree
 from threedmf.widgets.property_panel import PropertyPanel
 from threedmf.widgets.scene_view import SceneView
@@ -60,6 +61,8 @@ class MainWindow(QMainWindow):
         self.undo_view.setObjectName("undoHistory")
         self.undo_view.setEmptyLabel("<opened>")
         self.findings = FindingsView(self.session)
+        self.hit_list = HitList(self.session)
+        self.scene_view.picking.hits_changed.connect(self.hit_list.set_hits)
         self.console = Console(self.session, self)
         self._docks: list[QDockWidget] = []
         left, right, bottom = (Qt.DockWidgetArea.LeftDockWidgetArea, Qt.DockWidgetArea.RightDockWidgetArea,
@@ -70,7 +73,9 @@ class MainWindow(QMainWindow):
         self.splitDockWidget(props, history, Qt.Orientation.Vertical)
         findings = self._dock("Findings", self.findings, bottom)
         console = self._dock("Console", self.console, bottom)
+        hits = self._dock("Hits", self.hit_list, bottom)
         self.tabifyDockWidget(findings, console)
+        self.tabifyDockWidget(findings, hits)
         findings.raise_()
         self.resize(1400, 900)
         self.resizeDocks([props, history], [560, 160], Qt.Orientation.Vertical)  # the properties need the room
@@ -151,6 +156,15 @@ class MainWindow(QMainWindow):
 
     def about(self) -> None:
         menus.about(self)
+
+    # -- picking (also bound in the console) ------------------------------------------------
+    def pick(self, x: float, y: float, pick_id: int | None = None) -> list:
+        """Hits under point (x, y) of the 3D view (top-left origin), nearest first."""
+        return self.scene_view.pick(x, y, pick_id)
+
+    def pick_ray(self, origin, direction, pick_id: int | None = None) -> list:
+        """Hits along a world ray, nearest first."""
+        return self.scene_view.pick_ray(origin, direction, pick_id)
 
     def open_path(self, path) -> bool:
         return self.file_ops.open_path(path)

@@ -25,6 +25,7 @@ from PySide6.QtWidgets import (
     QFormLayout,
     QGridLayout,
     QGroupBox,
+    QHBoxLayout,
     QLabel,
     QPushButton,
     QScrollArea,
@@ -41,6 +42,7 @@ from threedmf.model.commands import (
     replace_texture,
 )
 from threedmf.model.node import Node, Ref
+from threedmf.model.pick import part_attribute_set
 from threedmf.model.scene.pixels import decode_image, encode_image
 
 from .field_editors import (
@@ -89,6 +91,7 @@ class PropertyPanel(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addWidget(self.scroll, 1)
+        layout.addWidget(self._make_picked_row())
         layout.addWidget(self.status)
         self.body: QWidget | None = None
 
@@ -276,16 +279,48 @@ class PropertyPanel(QWidget):
             return True
         return any(p not in self.targets for p in change.fields)
 
+    def _make_picked_row(self) -> QWidget:
+        """A line naming the picked face, edge or vertex, with a button to its attribute set in a set list."""
+        row = QWidget()
+        row.setObjectName("pickedPart")
+        line = QHBoxLayout(row)
+        line.setContentsMargins(4, 0, 4, 0)
+        self.picked_label = QLabel()
+        self.picked_label.setObjectName("pickedPartLabel")
+        self.picked_set_button = QPushButton("Select its attribute set")
+        self.picked_set_button.setObjectName("pickedAttributeSet")
+        self.picked_set_button.clicked.connect(self.select_picked_attribute_set)
+        line.addWidget(self.picked_label, 1)
+        line.addWidget(self.picked_set_button)
+        self.picked_set: Path | None = None
+        row.hide()
+        self._picked_row = row
+        return row
+
     def _on_part(self, part) -> None:
-        """A picked vertex / face / edge of the shown object selects its row in the matching array."""
+        """A picked vertex / face / edge of the shown object: its row in the matching array, its attribute set."""
+        self._picked_row.hide()
+        self.picked_set = None
         if part is None or self.path is None or tuple(part.path) != self.path:
             return
+        self.picked_set = part_attribute_set(self.node(), self.path, part.kind, part.index)
+        text = f"Picked {part.kind} {part.index}"
+        if self.picked_set is not None:
+            text += f": its attribute set is {'/'.join(self.picked_set)}"
+        self.picked_label.setText(text)
+        self.picked_set_button.setVisible(self.picked_set is not None)
+        self._picked_row.show()
         wanted = PART_ARRAYS.get(part.kind, ())
         for name, editor in self.editors.items():
             f = editor.field
             if isinstance(editor, ArrayEditor) and (f.type in wanted or f.ragged in wanted):
                 self.select_row(name, part.index)
                 return
+
+    def select_picked_attribute_set(self) -> None:
+        """Show the picked face's or vertex's own attribute set (from the geometry's set list)."""
+        if self.picked_set is not None:
+            self.session.select([self.picked_set])
 
     def select_row(self, field_name: str, row: int) -> None:
         """Select and scroll to one row of an array field's table (a picked vertex, face or edge)."""

@@ -29,22 +29,21 @@ from contextlib import contextmanager
 
 import numpy as np
 import vtk
-from PySide6.QtCore import QEvent, QObject, QPoint, Qt, QTimer, Signal
+from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import QMenu, QToolBar, QVBoxLayout, QWidget
 from pyvistaqt import QtInteractor
 from threedmf.model.scene import evaluate
-from threedmf.model.selection import PartRef
 
 from .highlight import SelectionHighlight
 from .offscreen import DEFAULT_BACKGROUND
 from .scene_builder import Cancelled, SceneBuilder
 from .scene_vtk import VIEWS, numpy_image, set_camera
+from .view_picking import PickController
 
 CLICK_SLOP = 4  # pixels a press may travel and still be a click (more is a camera drag)
 VIEW_KEYS = {"front": "1", "back": "2", "left": "3", "right": "4", "top": "5", "bottom": "6", "iso": "7"}
 FILLS = [("As in file", None), ("Filled", 0), ("Edges", 1), ("Points", 2)]
-PART_KIND = {"triangles": "face", "lines": "edge", "points": "vertex"}
 RANK = {None: 0, "visibility": 1, "update": 2, "full": 3}
 BACKGROUND_NODES = 2000  # a new document with more nodes than this is built in a worker thread...
 BACKGROUND_VALUES = 600_000  # ...and so is one whose arrays hold more numbers (about 200k triangles)
@@ -177,7 +176,9 @@ class SceneView(QWidget):
         self._timer.setSingleShot(True)
         self._timer.setInterval(0)
         self._timer.timeout.connect(self._flush)
-        self._press: tuple[QPoint, Qt.KeyboardModifier] | None = None
+        self._press = None  # (point, modifiers, event) of a left press not yet known to be a click or a drag
+        self._dragging = False
+        self._forwarding = False
         self._ortho = False
         self._camera_index: int | None = None
         self.building = False  # a background build of the session's document is running
@@ -190,6 +191,11 @@ class SceneView(QWidget):
         self.toolbar = QToolBar("View", self)
         self.toolbar.setObjectName("sceneViewToolbar")
         self._make_actions()
+        self._overlay_timer = QTimer(self)
+        self._overlay_timer.setSingleShot(True)
+        self._overlay_timer.setInterval(0)
+        self._overlay_timer.timeout.connect(self._overlay_now)
+        self.picking = PickController(self)  # clicks, hover, box selection, pick mode and pick-ID tools
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.setSpacing(0)
@@ -427,6 +433,7 @@ class SceneView(QWidget):
             self._ortho = False
             self._sync_check(self.ortho_action, False)
             self.set_view("iso", render=False)
+        self.picking.scene_built()
         self._render()
 
     def _render(self) -> None:
@@ -487,6 +494,21 @@ class SceneView(QWidget):
         self._backdrop_image.Modified()
         self._backdrop_fresh = True
 
+    def request_overlay_frame(self) -> None:
+        """Redraw soon because only overlays changed (hover, picked parts): cheap while the scene is unchanged."""
+        if self._pending is None and not self.building and self._staging is None:
+            self._overlay_timer.start()
+        else:
+            self._timer.start()
+
+    def _overlay_now(self) -> None:
+        if self._pending is not None or self._timer.isActive():
+            return  # a full frame is coming anyway
+        if self._backdrop_fresh:
+            self._overlay_frame()
+        else:
+            self._render()
+
     def _overlay_frame(self) -> None:
         """Draw the saved scene image plus the overlays (the scene itself is not drawn)."""
         window = self.plotter.render_window
@@ -535,58 +557,72 @@ class SceneView(QWidget):
         return self.display_to_widget(x, y)
 
     # -- picking ------------------------------------------------------------------------------
-    def pick(self, x: int, y: int):
-        """(draw item, PartRef) under viewport widget point (x, y), or None over empty space."""
-        dpr = self.plotter.devicePixelRatioF()
-        picker = vtk.vtkCellPicker()
-        picker.SetTolerance(0.003)
-        if not picker.Pick(x * dpr, (self.plotter.height() - 1 - y) * dpr, 0, self.renderer):
-            return None
-        found = self.builder.item_at(picker.GetActor(), picker.GetCellId())
-        if found is None:
-            return None
-        item, part = found
-        return item, PartRef(item.path, PART_KIND.get(item.kind, "face"), part)
+    def pick(self, x: float, y: float, pick_id: int | None = None) -> list:
+        """Hits under viewport widget point (x, y), nearest first, with the file's pick semantics
+        (``threedmf.model.pick``) and the toolbar's pick mode; ``pick_id`` restricts to one PickIDStyle id."""
+        return self.picking.pick(x, y, pick_id)
 
-    def pick_path(self, x: int, y: int):
-        """The path of the object drawn at viewport widget point (x, y), or None."""
-        found = self.pick(x, y)
-        return None if found is None else found[0].path
+    def pick_ray(self, origin, direction, pick_id: int | None = None) -> list:
+        """Hits along a world ray (the view's hidden objects left out), nearest first."""
+        return self.picking.pick_ray(origin, direction, pick_id)
 
-    def click(self, x: int, y: int, modifiers=Qt.KeyboardModifier.NoModifier) -> None:
-        """What a click does: select what is under it; Ctrl toggles it, Shift adds it; empty space clears."""
-        found = self.pick(x, y)
-        selection = self.session.selection
-        ctrl = bool(modifiers & Qt.KeyboardModifier.ControlModifier)
-        shift = bool(modifiers & Qt.KeyboardModifier.ShiftModifier)
-        if found is None:
-            if not (ctrl or shift):
-                self.session.select([])
-            return
-        item, part = found
-        if ctrl:
-            selection.toggle(item.path)
-        elif shift:
-            selection.add([item.path])
-        else:
-            self.session.select([item.path], part)
+    def pick_path(self, x: float, y: float):
+        """The path of the nearest object drawn at viewport widget point (x, y), or None."""
+        hits = self.pick(x, y)
+        return hits[0].path if hits else None
+
+    def click(self, x: float, y: float, modifiers=Qt.KeyboardModifier.NoModifier) -> None:
+        """What a click does: list the hits, select the nearest; Ctrl toggles it, Shift adds it; empty space clears."""
+        self.picking.click(x, y, modifiers)
 
     def eventFilter(self, obj: QObject, event: QEvent) -> bool:
+        """Tell clicks from drags: VTK only sees a left press once the mouse has moved past CLICK_SLOP.
+
+        A click therefore never reaches VTK's camera style, which would render
+        a full frame on every release; only the pick's cheap overlay frame is drawn.
+        """
         kind = event.type()
-        if obj is self.plotter:
+        if obj is self.plotter and not self._forwarding:
             if kind == QEvent.Type.MouseButtonPress and event.button() == Qt.MouseButton.LeftButton:
-                self._press = (event.position().toPoint(), event.modifiers())
-            elif kind == QEvent.Type.MouseButtonRelease and event.button() == Qt.MouseButton.LeftButton and self._press:
-                start, modifiers = self._press
+                # Qt deletes the event after this call: keep what a re-sent press needs, not the event
+                self._press = (event.position().toPoint(), event.modifiers(),
+                               (QPointF(event.position()), QPointF(event.globalPosition()), event.buttons()))
+                self._dragging = False
+                return True
+            if kind == QEvent.Type.MouseMove and self._press is not None and not self._dragging:
+                start = self._press[0]
+                if (event.position().toPoint() - start).manhattanLength() <= CLICK_SLOP:
+                    return True
+                self._dragging = True
+                self._forward(self._press)  # a drag after all: VTK starts rotating from where it began
+                return False
+            if kind == QEvent.Type.MouseButtonRelease and event.button() == Qt.MouseButton.LeftButton and self._press:
+                start, modifiers, _ = self._press
                 self._press = None
+                if self._dragging:
+                    self._dragging = False
+                    return False
                 end = event.position().toPoint()
-                if (end - start).manhattanLength() <= CLICK_SLOP:
-                    self.click(end.x(), end.y(), modifiers)
-            elif kind in (QEvent.Type.KeyPress, QEvent.Type.KeyRelease):
+                self.click(end.x(), end.y(), modifiers)
+                return True
+            if kind in (QEvent.Type.KeyPress, QEvent.Type.KeyRelease):
                 # VTK's and pyvista's own keys ('q' closes, 'w' wireframes everything, '3' stereo) bypass
                 # the session; the view's keys are QActions, which Qt handles before this event
                 return True
         return super().eventFilter(obj, event)
+
+    def _forward(self, press) -> None:
+        from PySide6.QtGui import QMouseEvent
+        from PySide6.QtWidgets import QApplication
+
+        position, global_position, buttons = press[2]
+        copy = QMouseEvent(QEvent.Type.MouseButtonPress, position, global_position, Qt.MouseButton.LeftButton, buttons,
+                           press[1])
+        self._forwarding = True
+        try:
+            QApplication.sendEvent(self.plotter, copy)
+        finally:
+            self._forwarding = False
 
     # -- camera ------------------------------------------------------------------------------
     def _camera_reset(self) -> vtk.vtkCamera:

@@ -381,3 +381,21 @@ def test_raw_data_import_and_export(make_panel, tmp_path):
     session.select([P("1")])
     with pytest.raises(ValueError, match="must be 1 bytes"):
         panel.import_raw("image", str(src))  # a bitmap's size is fixed by rowBytes * height
+
+
+def test_a_picked_face_names_its_attribute_set_in_the_set_list(make_panel):
+    from threedmf.io import read_bytes
+    from threedmf.model.selection import PartRef
+
+    doc = read_bytes(b"""3DMetafile ( 1 6 Normal toc> )
+    Container ( TriMesh ( 3 0 0 0 4 0  0 1 2  0 2 3  1 2 3  0 0 0 1 0 0 1 1 0 0 1 0  0 0 0 1 1 0 False )
+      Container ( FaceAttributeSetList ( 3 Exclude 1 0 )
+        Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) )
+        Container ( AttributeSet ( ) DiffuseColor ( 0 1 0 ) ) ) )""")
+    session, panel = make_panel(doc)
+    session.select([("0",)], PartRef(("0",), "face", 2))
+    assert panel.picked_set == ("0", "c0", "c1"), "face 0 is excluded: face 2 has the second set"
+    assert "Picked face 2" in panel.picked_label.text() and not panel._picked_row.isHidden()
+    panel.select_picked_attribute_set()
+    assert session.selection.paths == (("0", "c0", "c1"),)
+    assert panel._picked_row.isHidden(), "showing another object forgets the pick"

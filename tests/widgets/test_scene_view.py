@@ -180,7 +180,7 @@ def test_click_selects_what_is_under_the_mouse(view, qtbot):
     viewport = view.plotter
     qtbot.mouseClick(viewport, Qt.MouseButton.LeftButton, pos=at(view, *BOX_AT))
     assert view.session.selection.paths == (("1",),)
-    assert view.session.selection.part is not None and view.session.selection.part.kind == "face"
+    assert view.session.selection.part is None, "no PickPartsStyle in the file: the Box is hit as an object"
     qtbot.mouseClick(viewport, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.ControlModifier, pos=at(view, *MESH))
     assert view.session.selection.paths == (("1",), ("3",)), "ctrl-click adds"
     qtbot.mouseClick(viewport, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.ControlModifier, pos=at(view, *BOX_AT))
@@ -192,11 +192,26 @@ def test_click_selects_what_is_under_the_mouse(view, qtbot):
 
 def test_a_drag_is_not_a_click(view, qtbot):
     viewport = view.plotter
+    camera = view.renderer.GetActiveCamera().GetPosition()
     start, end = at(view, *BOX_AT), at(view, *BOX_AT) + QPoint(30, 0)
     qtbot.mousePress(viewport, Qt.MouseButton.LeftButton, pos=start)
+    qtbot.mouseMove(viewport, start + QPoint(2, 0))
+    assert view.renderer.GetActiveCamera().GetPosition() == camera, "within the click slop nothing moves"
     qtbot.mouseMove(viewport, end)
     qtbot.mouseRelease(viewport, Qt.MouseButton.LeftButton, pos=end)
     assert view.session.selection.paths == ()
+    assert view.renderer.GetActiveCamera().GetPosition() != camera, "the drag rotated the camera"
+
+
+def test_a_click_draws_only_the_overlay_frame(view, qtbot):
+    view.render_now()
+    frames = view.frames
+    starts = []
+    view.renderer.AddObserver("StartEvent", lambda *_: starts.append(1))
+    qtbot.mouseClick(view.plotter, Qt.MouseButton.LeftButton, pos=at(view, *BOX_AT))
+    qtbot.wait(50)
+    assert view.session.selection.paths == (("1",),) and view.frames > frames
+    assert starts == [], "the scene itself was not redrawn for a click"
 
 
 def test_hidden_objects_disappear(view):
