@@ -268,7 +268,7 @@ class SceneView(QWidget):
 
     def _on_selection(self, added, removed) -> None:
         self.highlight.show(self.session.selection.paths)
-        if self._pending is None and self._backdrop_fresh:
+        if self._pending is None and not self.building and self._backdrop_ready():
             self._overlay_frame()  # the scene is unchanged: redraw only the highlight over its saved image
         else:
             self._timer.start()
@@ -440,15 +440,17 @@ class SceneView(QWidget):
         """Draw the scene, keep a copy of it without overlays, then draw the overlays over that copy."""
         self.renderer.ResetCameraClippingRange()
         window = self.plotter.render_window
+        if not self.overlay.GetViewProps().GetNumberOfItems():
+            window.Render()  # nothing over the scene: this frame is the clean image, kept when first needed
+            self._clean_draw = self._scene_draws
+            self.frames += 1
+            self.rendered.emit()
+            return
         self.overlay.SetDraw(0)
         window.Render()
         self._save_backdrop()
         self.overlay.SetDraw(1)
-        if self.highlight.actors or self.overlay.GetViewProps().GetNumberOfItems():
-            self._overlay_frame()
-            return
-        self.frames += 1
-        self.rendered.emit()
+        self._overlay_frame()
 
     # -- layers: the scene, a saved image of it, and overlays drawn over either ---------------
     def _make_layers(self) -> None:
@@ -477,8 +479,20 @@ class SceneView(QWidget):
         window.AddRenderer(self.backdrop)
         window.AddRenderer(self.overlay)
         self._backdrop_fresh = False
+        self._scene_draws = 0  # frames that drew the scene
+        self._clean_draw = -1  # the scene draw whose image, without overlays, is still in the frame buffer
         # any frame that draws the scene (an orbit, a resize) outdates the saved image
-        self.renderer.AddObserver("StartEvent", lambda *_: setattr(self, "_backdrop_fresh", False))
+        self.renderer.AddObserver("StartEvent", lambda *_: self._scene_drawn())
+
+    def _scene_drawn(self) -> None:
+        self._backdrop_fresh = False
+        self._scene_draws += 1
+
+    def _backdrop_ready(self) -> bool:
+        """Whether a saved scene image is at hand (saving it now if the last frame was a clean one)."""
+        if not self._backdrop_fresh and self._clean_draw == self._scene_draws:
+            self._save_backdrop()
+        return self._backdrop_fresh
 
     def _save_backdrop(self) -> None:
         window = self.plotter.render_window
@@ -504,7 +518,7 @@ class SceneView(QWidget):
     def _overlay_now(self) -> None:
         if self._pending is not None or self._timer.isActive():
             return  # a full frame is coming anyway
-        if self._backdrop_fresh:
+        if self._backdrop_ready():
             self._overlay_frame()
         else:
             self._render()

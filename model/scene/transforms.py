@@ -81,6 +81,8 @@ MATRIX_OF: dict[str, Callable[[dict], np.ndarray]] = {
 def apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Transform (n, 3) points by a row-vector matrix (homogeneous divide when the matrix projects)."""
     p = np.asarray(points, np.float64)
+    if _is_identity(matrix):
+        return p  # most geometry sits under no transform: skip a pass over a million points
     out = p @ matrix[:3, :3] + matrix[3, :3]
     if matrix[0, 3] or matrix[1, 3] or matrix[2, 3] or matrix[3, 3] != 1.0:  # a projective matrix
         w = p @ matrix[:3, 3] + matrix[3, 3]
@@ -91,10 +93,20 @@ def apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
 def apply_vectors(matrix: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     """Normals transform by the inverse transpose (row vectors: n @ inv(M)^T)."""
     m = matrix[:3, :3]
-    try:
-        inv_t = np.linalg.inv(m).T
-    except np.linalg.LinAlgError:
-        inv_t = m
-    out = np.asarray(vectors, np.float64) @ inv_t
+    if _is_identity(matrix):
+        out = np.array(vectors, np.float64)
+    else:
+        try:
+            inv_t = np.linalg.inv(m).T
+        except np.linalg.LinAlgError:
+            inv_t = m
+        out = np.asarray(vectors, np.float64) @ inv_t
     norm = np.linalg.norm(out, axis=1, keepdims=True)
     return out / np.where(norm == 0, 1.0, norm)
+
+
+_IDENTITY = np.eye(4)
+
+
+def _is_identity(matrix: np.ndarray) -> bool:
+    return matrix.shape == (4, 4) and bool(np.array_equal(matrix, _IDENTITY))
