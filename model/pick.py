@@ -329,27 +329,15 @@ class _Index:
 
     # -- lines, points and wireframe ---------------------------------------------------------------
     def near_segments(self, o, d, tol: float, slope: float, segments: np.ndarray | None = None):
+        """Nearest segment passing within reach of the ray, as (segment index, distance)."""
         seg = self.cells if segments is None else segments
-        a, b = self.points[seg[:, 0]], self.points[seg[:, 1]]
-        t, dist = _ray_segment(o, d, a, b)
-        ok = (t >= 0) & (dist <= tol + slope * np.maximum(t, 0))
-        if not ok.any():
-            return None
-        cand = np.flatnonzero(ok)
-        j = int(cand[np.argmin(t[cand])])
-        return j, float(t[j])
+        t, gap = _ray_segment(o, d, self.points[seg[:, 0]], self.points[seg[:, 1]])
+        return _nearest_within(t, gap, tol, slope)
 
     def near_point_cells(self, o, d, tol: float, slope: float):
+        """Nearest point cell (a Point, a marker's anchor) within reach, as (cell index, distance)."""
         ids = np.asarray(self.cells).reshape(len(self.cells), -1)[:, 0]
-        rel = self.points[ids] - o
-        t = rel @ d
-        dist = np.linalg.norm(rel - t[:, None] * d, axis=1)
-        ok = (t >= 0) & (dist <= tol + slope * np.maximum(t, 0))
-        if not ok.any():
-            return None
-        cand = np.flatnonzero(ok)
-        j = int(cand[np.argmin(t[cand])])
-        return j, float(t[j])
+        return _nearest_within(*_ray_points(o, d, self.points[ids]), tol, slope)
 
     def near_edges(self, o, d, tol: float, slope: float):
         """A wireframe-drawn triangle set: the triangle owning the nearest edge within reach."""
@@ -361,16 +349,30 @@ class _Index:
         return j % len(self.cells), t
 
     def near_points(self, o, d, tol: float, slope: float):
-        rel = self.points - o
-        t = rel @ d
-        dist = np.linalg.norm(rel - t[:, None] * d, axis=1)
-        ok = (t >= 0) & (dist <= tol + slope * np.maximum(t, 0))
-        if not ok.any():
+        """A points-drawn triangle set: a triangle owning the nearest point within reach."""
+        found = _nearest_within(*_ray_points(o, d, self.points), tol, slope)
+        if found is None:
             return None
-        cand = np.flatnonzero(ok)
-        p = int(cand[np.argmin(t[cand])])
+        p, t = found
         owner = int(np.flatnonzero((self.cells == p).any(axis=1))[0])
-        return owner, float(t[p])
+        return owner, t
+
+
+def _ray_points(o, d, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance along the ray of each point's closest approach, and the gap there."""
+    rel = points - o
+    t = rel @ d
+    return t, np.linalg.norm(rel - t[:, None] * d, axis=1)
+
+
+def _nearest_within(t: np.ndarray, gap: np.ndarray, tol: float, slope: float) -> tuple[int, float] | None:
+    """The nearest candidate in front of the ray whose gap is within ``tol + slope * t``."""
+    ok = (t >= 0) & (gap <= tol + slope * np.maximum(t, 0))
+    if not ok.any():
+        return None
+    cand = np.flatnonzero(ok)
+    j = int(cand[np.argmin(t[cand])])
+    return j, float(t[j])
 
 
 # -- geometry helpers (vectorised) ---------------------------------------------------------------------
