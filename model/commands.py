@@ -156,15 +156,19 @@ class SetArrayElements(Command):
             raise CommandError(f"{node.type_name}.{self.name} is not an array")
         if self.rows.size and (self.rows.min() < -len(array) or self.rows.max() >= len(array)):
             raise CommandError(f"row {int(self.rows.max())} is outside {node.type_name}.{self.name} ({len(array)} rows)")
-        writable = array if array.flags.writeable else array.copy()  # views on the file's bytes are read-only
-        self.old = writable[self.rows].copy()
-        writable[self.rows] = self.values.astype(writable.dtype, copy=False)
-        node.fields[self.name] = writable
+        # always a new array: views on the file's bytes are read-only, and an array object never changes
+        # content once made, so evaluation may cache what it derives from one (see scene.tessellate._big)
+        changed = array.copy()
+        self.old = changed[self.rows].copy()
+        changed[self.rows] = self.values.astype(changed.dtype, copy=False)
+        node.fields[self.name] = changed
         return Change(fields=[self.path])
 
     def undo(self, doc: Document) -> Change:
         node = _target(doc.node_at(self.path))
-        node.fields[self.name][self.rows] = self.old
+        restored = node.fields[self.name].copy()
+        restored[self.rows] = self.old
+        node.fields[self.name] = restored
         return Change(fields=[self.path])
 
     def merge_key(self) -> tuple | None:

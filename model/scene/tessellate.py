@@ -10,6 +10,7 @@ suited to on-screen display).
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 from typing import Callable
 
@@ -31,12 +32,47 @@ class Piece:
     role: str = "face"  # for quadrics: face | top | bottom | interior (cap attribute sets)
 
 
+_RANGES: dict[int, np.ndarray] = {}
+
+
 def _ar(n: int) -> np.ndarray:
-    return np.arange(n, dtype=np.int64)
+    """0 .. n-1 (part numbers); big ones are shared read-only arrays, so re-evaluation yields the same object."""
+    if n < 4096:
+        return np.arange(n, dtype=np.int64)
+    r = _RANGES.get(n)
+    if r is None:
+        if len(_RANGES) > 64:
+            _RANGES.clear()
+        r = _RANGES[n] = np.arange(n, dtype=np.int64)
+        r.flags.writeable = False
+    return r
 
 
 def _f(v) -> np.ndarray:
     return np.asarray(v, np.float64)
+
+
+_CONVERTED: dict[tuple[int, str], tuple] = {}  # (id of a field's array, dtype) -> (weak ref to it, converted copy)
+
+
+def _big(v, dtype) -> np.ndarray:
+    """A field's bulk array as ``dtype``, converted once per array object and reused while it lives.
+
+    Re-evaluating after an edit then hands back the very same arrays for
+    geometry that did not change, so the view sees at once (by identity) that
+    nothing needs rebuilding.  Edits replace arrays rather than writing into
+    them (``SetArrayElements`` copies), so an array object's content never changes.
+    """
+    if not isinstance(v, np.ndarray) or v.dtype == dtype or v.size < 4096:
+        return np.asarray(v, dtype)
+    key = (id(v), np.dtype(dtype).str)
+    hit = _CONVERTED.get(key)
+    if hit is not None and hit[0]() is v:
+        return hit[1]
+    out = np.asarray(v, dtype)
+    out.flags.writeable = False
+    _CONVERTED[key] = (weakref.ref(v, lambda _, k=key: _CONVERTED.pop(k, None)), out)
+    return out
 
 
 def subdivision(style: tuple, default: tuple[int, int] = (32, 16), extent: tuple[float, float] | None = None) -> tuple[int, int]:
@@ -60,8 +96,8 @@ def _len(v) -> float:
 
 def trimesh(node: Node, sub) -> list[Piece]:
     f = node.fields
-    pts = _f(f["points"])
-    tris = np.asarray(f["triangles"], np.int64).reshape(-1, 3)
+    pts = _big(f["points"], np.float64)
+    tris = _big(f["triangles"], np.int64).reshape(-1, 3)
     return [Piece("triangles", pts, tris, _ar(len(tris)), _ar(len(pts)))]
 
 
@@ -77,7 +113,7 @@ def trimesh_edges(node: Node) -> Piece:
 def trigrid(node: Node, sub) -> list[Piece]:
     f = node.fields
     rows, cols = int(f["numRows"]), int(f["numColumns"])
-    pts = _f(f["vertices"]).reshape(-1, 3)
+    pts = _big(f["vertices"], np.float64).reshape(-1, 3)
     if rows < 2 or cols < 2:
         return []
     r, c = np.meshgrid(np.arange(rows - 1), np.arange(cols - 1), indexing="ij")

@@ -241,3 +241,19 @@ def test_screen_space_subdivision_follows_the_camera_distance():
     near = scene(cam.format(z=3) + " SubdivisionStyle ( ScreenSpace 10 ) Ellipsoid ( )").items[0]
     far = scene(cam.format(z=30) + " SubdivisionStyle ( ScreenSpace 10 ) Ellipsoid ( )").items[0]
     assert len(near.cells) > 4 * len(far.cells), "a nearby sphere needs more triangles for 10-pixel edges"
+
+
+def test_unchanged_big_geometry_evaluates_to_the_same_arrays_and_edits_show():
+    from threedmf.model import Document, new
+    from threedmf.model.commands import History, SetArrayElements
+
+    n = 100
+    pts = np.random.default_rng(0).random((n * n, 3)).astype(np.float32)
+    tris = np.arange(3 * (n * n - 2), dtype=np.uint32).reshape(-1, 3) % (n * n)
+    doc = Document(roots=[new("TriMesh", numTriangles=len(tris), numPoints=len(pts), triangles=tris, points=pts)])
+    first, again = evaluate(doc).items[0], evaluate(doc).items[0]
+    assert again.points is first.points and again.cells is first.cells, "nothing re-converted: the view compares by identity"
+    History(doc).push(SetArrayElements("0", "points", [5], [[9.0, 9.0, 9.0]]))
+    edited = evaluate(doc).items[0]
+    assert edited.points is not first.points and tuple(edited.points[5]) == (9.0, 9.0, 9.0)
+    assert tuple(first.points[5]) != (9.0, 9.0, 9.0), "the earlier result is untouched"
