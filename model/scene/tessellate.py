@@ -55,21 +55,23 @@ def _f(v) -> np.ndarray:
 _CONVERTED: dict[tuple[int, str], tuple] = {}  # (id of a field's array, dtype) -> (weak ref to it, converted copy)
 
 
-def _big(v, dtype) -> np.ndarray:
-    """A field's bulk array as ``dtype``, converted once per array object and reused while it lives.
+def _big(v, dtype, shape: tuple | None = None) -> np.ndarray:
+    """A field's bulk array as ``dtype`` (and ``shape``), converted once per array object and reused while it lives.
 
     Re-evaluating after an edit then hands back the very same arrays for
     geometry that did not change, so the view sees at once (by identity) that
     nothing needs rebuilding.  Edits replace arrays rather than writing into
     them (``SetArrayElements`` copies), so an array object's content never changes.
     """
-    if not isinstance(v, np.ndarray) or v.dtype == dtype or v.size < 4096:
-        return np.asarray(v, dtype)
-    key = (id(v), np.dtype(dtype).str)
+    if not isinstance(v, np.ndarray) or v.size < 4096:
+        out = np.asarray(v, dtype)
+        return out if shape is None else out.reshape(shape)
+    key = (id(v), np.dtype(dtype).str, shape)
     hit = _CONVERTED.get(key)
     if hit is not None and hit[0]() is v:
         return hit[1]
     out = np.asarray(v, dtype)
+    out = out.reshape(shape) if shape is not None else out.view()
     out.flags.writeable = False
     _CONVERTED[key] = (weakref.ref(v, lambda _, k=key: _CONVERTED.pop(k, None)), out)
     return out
@@ -97,7 +99,7 @@ def _len(v) -> float:
 def trimesh(node: Node, sub) -> list[Piece]:
     f = node.fields
     pts = _big(f["points"], np.float64)
-    tris = _big(f["triangles"], np.int64).reshape(-1, 3)
+    tris = _big(f["triangles"], np.int64, (-1, 3))
     return [Piece("triangles", pts, tris, _ar(len(tris)), _ar(len(pts)))]
 
 
@@ -113,7 +115,7 @@ def trimesh_edges(node: Node) -> Piece:
 def trigrid(node: Node, sub) -> list[Piece]:
     f = node.fields
     rows, cols = int(f["numRows"]), int(f["numColumns"])
-    pts = _big(f["vertices"], np.float64).reshape(-1, 3)
+    pts = _big(f["vertices"], np.float64, (-1, 3))
     if rows < 2 or cols < 2:
         return []
     r, c = np.meshgrid(np.arange(rows - 1), np.arange(cols - 1), indexing="ij")
