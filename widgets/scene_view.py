@@ -483,6 +483,22 @@ class SceneView(QWidget):
         self._clean_draw = -1  # the scene draw whose image, without overlays, is still in the frame buffer
         # any frame that draws the scene (an orbit, a resize) outdates the saved image
         self.renderer.AddObserver("StartEvent", lambda *_: self._scene_drawn())
+        # a frame drawn with no overlays (an orbit with nothing selected) is itself a clean scene image
+        self.renderer.AddObserver("EndEvent", lambda *_: self._maybe_clean())
+        # after an orbit with overlays shown, draw once more without them so the next selection is cheap
+        self._after_orbit = QTimer(self)
+        self._after_orbit.setSingleShot(True)
+        self._after_orbit.setInterval(250)
+        self._after_orbit.timeout.connect(self._refresh_backdrop)
+        self.plotter.iren.add_observer("EndInteractionEvent", lambda *_: self._after_orbit.start())
+
+    def _maybe_clean(self) -> None:
+        if not self.overlay.GetViewProps().GetNumberOfItems() or not self.overlay.GetDraw():
+            self._clean_draw = self._scene_draws
+
+    def _refresh_backdrop(self) -> None:
+        if not self._backdrop_ready() and self._pending is None and not self.building and self._staging is None:
+            self._render()
 
     def _scene_drawn(self) -> None:
         self._backdrop_fresh = False

@@ -296,3 +296,16 @@ def test_actions_are_listed_for_menus(view):
     assert {"view_fit_all", "view_fit_selection", "view_top", "view_orthographic", "view_cameras", "view_fill",
             "view_headlight", "view_axes"} <= set(names)
     assert view.toolbar.actions()
+
+
+def test_after_an_orbit_the_next_selection_is_still_an_overlay_frame(view, qtbot):
+    view.session.select([("1",)])
+    start = at(view, *BOX_AT)
+    qtbot.mousePress(view.plotter, Qt.MouseButton.LeftButton, pos=start)
+    qtbot.mouseMove(view.plotter, start + QPoint(40, 10))
+    qtbot.mouseRelease(view.plotter, Qt.MouseButton.LeftButton, pos=start + QPoint(40, 10))
+    qtbot.waitUntil(lambda: view._backdrop_ready(), timeout=3000)
+    draws = []
+    view.renderer.AddObserver("StartEvent", lambda *_: draws.append(1))
+    view.session.select([("3",)])
+    assert draws == [], "the scene image saved after the orbit serves the new highlight"
