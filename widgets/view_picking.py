@@ -138,11 +138,21 @@ class PickController(QObject):
             return hits
         hit = hits[0]
         part = part_of(hit)
-        if modifiers & Qt.KeyboardModifier.ControlModifier:
+        if part is not None and modifiers & (Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.ShiftModifier):
+            # a part: Ctrl toggles it among the selected parts, Shift adds it
+            parts = list(selection.parts)
+            if part in parts and modifiers & Qt.KeyboardModifier.ControlModifier:
+                parts.remove(part)
+            elif part not in parts:
+                parts.append(part)
+            paths = [*selection.paths, hit.path] if parts and hit.path not in selection else list(selection.paths)
+            selection.set(paths)
+            selection.set_parts(parts)
+        elif modifiers & Qt.KeyboardModifier.ControlModifier:
             paths = [p for p in selection.paths if p != hit.path] if hit.path in selection else [*selection.paths, hit.path]
-            self.session.select(paths, part if hit.path in paths else None)
+            self.session.select(paths)
         elif modifiers & Qt.KeyboardModifier.ShiftModifier:
-            self.session.select([*selection.paths, hit.path], part)
+            self.session.select([*selection.paths, hit.path])
         else:
             self.session.select([hit.path], part)
         return hits

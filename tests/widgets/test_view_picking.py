@@ -87,6 +87,18 @@ def test_forced_modes_and_the_pick_id_filter_from_the_toolbar(qtbot, view):
     assert view.pick(at(view, -1.4, 0.4).x(), at(view, -1.4, 0.4).y(), pick_id=7)[0].path == MESH
 
 
+def test_ctrl_click_toggles_parts_and_shift_click_adds_them(qtbot, view):
+    click(qtbot, view, at(view, -1.4, 0.4))
+    click(qtbot, view, at(view, -0.6, -0.4), Qt.KeyboardModifier.ControlModifier)  # below the diagonal: face 0
+    assert sorted(p.index for p in view.session.selection.parts) == [0, 1]
+    assert len(view.picking._part_actors) == 4, "both faces drawn (fill and outline each)"
+    click(qtbot, view, at(view, -1.4, 0.4), Qt.KeyboardModifier.ControlModifier)
+    assert [p.index for p in view.session.selection.parts] == [0] and view.session.selection.paths == (MESH,)
+    click(qtbot, view, at(view, -1.4, 0.4), Qt.KeyboardModifier.ShiftModifier)
+    click(qtbot, view, at(view, -1.4, 0.4), Qt.KeyboardModifier.ShiftModifier)
+    assert sorted(p.index for p in view.session.selection.parts) == [0, 1], "shift adds once"
+
+
 def test_hovering_preselects_with_its_own_colour(qtbot, view):
     before = view.grab_array()
     qtbot.mouseMove(view.plotter, at(view, 1.0, 0.0, 2.0))
