@@ -1,10 +1,11 @@
 """Reading a file off the UI thread, with progress and cancel.
 
-The reader parses a whole file held in memory and reports no progress, so
-the worker reads the bytes itself in chunks (real progress by file size),
-then parses (a busy phase: the window shows elapsed time).  A parse cannot be
-interrupted from outside, so *cancel* releases the window at once and the
-worker's result, when it comes, is dropped: the current document stays.
+The worker reads the bytes itself in chunks (progress by file size), then
+parses them; the reader reports how far it has got every few hundred objects
+(progress by position in the file) and stops when the load is cancelled, so
+*cancel* releases the window at once and the worker ends soon after: the
+current document stays.  An injected reader (tests) that takes no progress
+argument is run silently, its result dropped if cancelled meanwhile.
 """
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from collections.abc import Callable
 from PySide6.QtCore import QObject, QThread, QTimer, Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QWidget
 from threedmf.model.document import Document
+from threedmf.io import ReadCancelled
 from threedmf.model.findings import ThreeDMFError
 
 CHUNK = 4 << 20
@@ -22,15 +24,19 @@ CHUNK = 4 << 20
 Reader = Callable[[bytes, str], Document]
 
 
-def _default_reader(data: bytes, name: str) -> Document:
+def _default_reader(data: bytes, name: str, progress=None) -> Document:
     from threedmf.io import read_bytes
 
-    return read_bytes(data, name)
+    return read_bytes(data, name, progress)
+
+
+PARSE_REPORT_S = 0.1  # at most ten parse progress reports a second reach the UI thread
 
 
 class _Worker(QThread):
     # Each signal carries the worker, so the Loader (living on the UI thread) gets them queued, as bound methods.
     progress = Signal(object, object, object)  # worker, bytes read, file size (0 while parsing: busy)
+    parsed = Signal(object, object, object)  # worker, position reached by the parser, total
     loaded = Signal(object, object)  # worker, Document
     failed = Signal(object, str)  # worker, the reader's message with its location
 
@@ -46,8 +52,10 @@ class _Worker(QThread):
             if data is None:
                 return
             self.progress.emit(self, 0, 0)
-            doc = self.reader(data, self.path)
+            doc = self._parse(data)
             doc.path = self.path
+        except ReadCancelled:
+            return  # the user cancelled: nothing to report, the window already moved on
         except ThreeDMFError as exc:
             self.failed.emit(self, _message(exc))
             return
@@ -56,6 +64,21 @@ class _Worker(QThread):
             return
         if not self.cancelled:
             self.loaded.emit(self, doc)
+
+    def _parse(self, data: bytes) -> Document:
+        if self.reader is not _default_reader:
+            return self.reader(data, self.path)
+        last = [0.0]
+
+        def progress(done: int, total: int) -> None:
+            if self.cancelled:
+                raise ReadCancelled()
+            now = time.monotonic()
+            if now - last[0] >= PARSE_REPORT_S:
+                last[0] = now
+                self.parsed.emit(self, done, total)
+
+        return self.reader(data, self.path, progress)
 
     def _read_bytes(self) -> bytes | None:
         try:
@@ -93,6 +116,7 @@ class Loader(QObject):
 
     started = Signal(str)  # path
     progress = Signal(int, int, float)  # bytes read, total (0 = parsing), seconds elapsed
+    parse_progress = Signal(int, int, float)  # position the parser reached, total, seconds elapsed
     finished = Signal(object)  # Document, only if not cancelled
     failed = Signal(str, str)  # path, message (with location)
     cancelled = Signal(str)  # path
@@ -122,6 +146,7 @@ class Loader(QObject):
         self._running.add(worker)
         self._t0 = time.monotonic()
         worker.progress.connect(self._on_progress)
+        worker.parsed.connect(self._on_parsed)
         worker.loaded.connect(self._on_loaded)
         worker.failed.connect(self._on_failed)
         worker.finished.connect(self._reap)
@@ -151,6 +176,10 @@ class Loader(QObject):
     def _on_progress(self, worker: _Worker, done: int, total: int) -> None:
         if worker is self._current:
             self.progress.emit(done, total, time.monotonic() - self._t0)
+
+    def _on_parsed(self, worker: _Worker, done: int, total: int) -> None:
+        if worker is self._current:
+            self.parse_progress.emit(done, total, time.monotonic() - self._t0)
 
     def _on_loaded(self, worker: _Worker, doc: Document) -> None:
         if worker is self._current and not worker.cancelled:
@@ -185,6 +214,7 @@ class LoadProgress(QWidget):
             layout.addWidget(w)
         loader.started.connect(self._started)
         loader.progress.connect(self._progress)
+        loader.parse_progress.connect(self._parse_progress)
         loader.idle.connect(self._idle)
         self._name = ""
         self._t0 = 0.0
@@ -211,6 +241,12 @@ class LoadProgress(QWidget):
         self.bar.setRange(0, 100)
         self.bar.setValue(0)
         self.show()
+
+    def _parse_progress(self, done: int, total: int, elapsed: float) -> None:
+        self._parsing = False  # real progress now: no need for the busy label
+        self.bar.setRange(0, 1000)
+        self.bar.setValue(int(1000 * done / max(total, 1)))
+        self.label.setText(f"Parsing {self._name}: {100 * done / max(total, 1):.0f} %, {elapsed:.1f} s")
 
     def _progress(self, done: int, total: int, elapsed: float) -> None:
         if total:

@@ -9,6 +9,6 @@ from __future__ import annotations
 
 from threedmf.model.findings import Finding, ThreeDMFError
 
-from .files import read, read_bytes, write, write_bytes, encode, detect_encoding
+from .files import ReadCancelled, read, read_bytes, write, write_bytes, encode, detect_encoding
 
-__all__ = ["read", "read_bytes", "write", "write_bytes", "encode", "detect_encoding", "ThreeDMFError", "Finding"]
+__all__ = ["ReadCancelled", "read", "read_bytes", "write", "write_bytes", "encode", "detect_encoding", "ThreeDMFError", "Finding"]

@@ -59,6 +59,7 @@ class BinaryReader:
         self.by_type: dict[str, list[Node]] = {}  # decoded nodes by type name, handed to validation
         self.toc_targets: set[int] = set()
         self.last_trimesh: Node | None = None  # AttributeArray sizes come from "the TriMesh most recently read"
+        self.progress = None  # (bytes done, total) -> None, called while reading top-level objects
 
     # -- diagnostics -------------------------------------------------------
     def note(self, severity: str, message: str, offset: int | None, path: tuple = ()) -> None:
@@ -148,7 +149,13 @@ class BinaryReader:
         lists = [out]
         paths = [path]  # path of the group whose members lists[-1] holds (the sequence's own path at first)
         groups: list[Node] = []
+        progress = self.progress if depth == 0 else None
+        step = max(len(data) // 200, 1 << 16)  # report every half per cent of the file (or 64 KiB)
+        reported = pos
         while end - pos >= 8:
+            if progress is not None and pos - reported >= step:
+                reported = pos
+                progress(pos, len(data))
             code, size = hdr.unpack_from(data, pos)
             if code == 0 and depth == 0:
                 self.note(WARNING, f"type code 0 found: treated as the end of the objects; the {len(data) - pos} bytes from "
@@ -426,5 +433,8 @@ class BinaryReader:
         link_references(entries, self.refs, self.note)
 
 
-def read_binary(data: bytes) -> Document:
-    return BinaryReader(data).read()
+def read_binary(data: bytes, progress=None) -> Document:
+    """``progress(bytes_done, total)`` is called every few hundred top-level objects; it may raise to stop."""
+    reader = BinaryReader(data)
+    reader.progress = progress
+    return reader.read()

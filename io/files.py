@@ -29,13 +29,17 @@ def detect_encoding(data: bytes) -> str | None:
     return None
 
 
-def read_bytes(data: bytes, name: str = "") -> Document:
+class ReadCancelled(Exception):
+    """Raised through a read by a ``progress`` callback that wants it stopped (a cancelled load)."""
+
+
+def read_bytes(data: bytes, name: str = "", progress=None) -> Document:
     """Parse a whole file held in memory. Raises only :class:`ThreeDMFError`."""
     kind = detect_encoding(data)
     if kind is None:
         raise ThreeDMFError("not a 3DMF file (it starts with neither '3DMF' nor '3DMetafile')", Location(offset=0, line=1, column=1) if _looks_text(data) else Location(offset=0))
     with _no_gc(freeze=True):
-        return _read(kind, data)
+        return _read(kind, data, progress)
 
 
 @contextmanager
@@ -61,16 +65,16 @@ def _no_gc(freeze: bool = False):
             gc.enable()
 
 
-def _read(kind: str, data: bytes) -> Document:
+def _read(kind: str, data: bytes, progress=None) -> Document:
     try:
         if kind == "binary":
             from .binary_reader import read_binary
 
-            return read_binary(data)
+            return read_binary(data, progress)
         from .text_reader import read_text
 
-        return read_text(data)
-    except ThreeDMFError:
+        return read_text(data, progress)
+    except (ThreeDMFError, ReadCancelled):
         raise
     except RecursionError:
         raise ThreeDMFError("objects nested too deeply to read") from None
@@ -84,8 +88,12 @@ def _looks_text(data: bytes) -> bool:
     return bool(data) and all(b in b"\t\r\n" or 0x20 <= b < 0x7F for b in data[:64])
 
 
-def read(path: str | os.PathLike) -> Document:
-    """Read a 3DMF file (text or binary, either byte order).  ``doc.findings`` lists what was noticed."""
+def read(path: str | os.PathLike, progress=None) -> Document:
+    """Read a 3DMF file (text or binary, either byte order).  ``doc.findings`` lists what was noticed.
+
+    ``progress(done, total)`` is called now and then while objects are read (bytes of a binary file,
+    characters of a text one); raising :class:`ReadCancelled` from it stops the read.
+    """
     p = Path(path)
     try:
         data = p.read_bytes()
@@ -97,7 +105,7 @@ def read(path: str | os.PathLike) -> Document:
         raise ThreeDMFError(f"{p}: permission denied") from None
     except OSError as exc:
         raise ThreeDMFError(f"{p}: cannot read ({exc.strerror or exc})") from None
-    doc = read_bytes(data, str(p))
+    doc = read_bytes(data, str(p), progress)
     doc.path = str(p)
     return doc
 

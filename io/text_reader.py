@@ -29,6 +29,8 @@ class _EndOfSequence(Exception):
 
 
 class TextReader:
+    progress = None  # (characters done, total) -> None, called while reading top-level objects
+
     def __init__(self, data: bytes):
         self.data = data
         self.text = data.decode("latin-1")
@@ -178,7 +180,13 @@ class TextReader:
         lists = [out]
         paths = [path]  # path of the group whose members lists[-1] holds (the sequence's own path at first)
         groups: list[tuple[Node, int]] = []
+        progress = self.progress if top else None
+        step = max(self.n // 200, 1 << 16)  # report every half per cent of the file (or 64 KiB)
+        reported = self.pos
         while True:
+            if progress is not None and self.pos - reported >= step:
+                reported = self.pos
+                progress(self.pos, self.n)
             try:
                 head = self.read_head()
             except _EndOfSequence as stop:
@@ -432,6 +440,9 @@ class TextReader:
         link_references(entries, self.refs, lambda severity, message, offset: self.note(severity, message, offset or 0))
 
 
-def read_text(data: bytes) -> Document:
-    return TextReader(data).read()
+def read_text(data: bytes, progress=None) -> Document:
+    """``progress(characters_done, total)`` is called every few hundred top-level objects; it may raise to stop."""
+    reader = TextReader(data)
+    reader.progress = progress
+    return reader.read()
 

@@ -224,3 +224,24 @@ def test_a_modified_document_asks_before_open_and_save_saves(qtbot, window, tmp_
     window.file_ops.ask_save = lambda name: "cancel"
     assert not window.file_ops.open_path(target)
     assert window.session.doc.path == str(SAMPLE)
+
+
+def test_a_long_parse_reports_progress_and_cancel_stops_it(qtbot, window, tmp_path):
+    from threedmf.model import Document
+
+    big = tmp_path / "many.3dmf"
+    kinds = ("Box", "Cone")
+    write(Document(roots=[new(kinds[i % 2], origin=(float(i), 0.0, 0.0)) for i in range(60000)]), big, encoding="text")
+    open_and_wait(qtbot, window, SAMPLE)
+    window.show()
+    reports = []
+    window.loader.parse_progress.connect(lambda done, total, elapsed: reports.append((done, total)))
+    window.file_ops.open_path(big, ask=False)
+    qtbot.waitUntil(lambda: len(reports) >= 1, timeout=20000)
+    assert window.progress.label.text().startswith("Parsing many.3dmf:") and window.progress.bar.maximum() == 1000
+    worker = window.loader._current
+    qtbot.mouseClick(window.progress.cancel_button, Qt.MouseButton.LeftButton)
+    assert worker.wait(3000), "the parser stopped within moments of the cancel, long before the file's end"
+    assert reports[-1][0] < reports[-1][1]
+    QApplication.processEvents()
+    assert window.session.doc.path == str(SAMPLE) and not window.loader.busy

@@ -76,3 +76,23 @@ def test_unreadable_paths_raise_the_one_exception(tmp_path: Path, make: str):
         path.mkdir()
     with pytest.raises(ThreeDMFError):
         tio.read(path)
+
+
+@pytest.mark.parametrize("encoding", ["binary", "text"])
+def test_progress_is_reported_while_reading_and_can_stop_it(encoding):
+    from threedmf.io import ReadCancelled, read_bytes, write_bytes
+    from threedmf.model import Document, new
+
+    kinds = ("Box", "Cone")  # alternating, so no run of equal objects is decoded in one pass
+    data = write_bytes(Document(roots=[new(kinds[i % 2], origin=(float(i), 0.0, 0.0)) for i in range(8000)]), encoding)
+    seen = []
+    doc = read_bytes(data, progress=lambda done, total: seen.append((done, total)))
+    assert len(doc.roots) == 8000
+    assert len(seen) >= 3 and all(t == len(data) for _, t in seen), "total is the file's size"
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen) and seen[-1][0] < len(data)
+
+    def stop(done, total):
+        raise ReadCancelled()
+
+    with pytest.raises(ReadCancelled):
+        read_bytes(data, progress=stop)
