@@ -49,7 +49,7 @@ def main() -> None:
     from bench.editor_bench import sphere_trimesh
     from threedmf.editor.session import Session
     from threedmf.model import Document
-    from threedmf.model.pick import _index, clear_cache, pick_ray
+    from threedmf.model.pick import clear_cache, pick_index, pick_ray
     from threedmf.widgets.hit_list import HitList
     from threedmf.widgets.scene_view import SceneView
 
@@ -75,7 +75,7 @@ def main() -> None:
 
     clear_cache()
     t = time.perf_counter()
-    _index(item).intersect(np.zeros(3), np.array([0.0, 0.0, 1.0]))
+    pick_index(item).intersect(np.zeros(3), np.array([0.0, 0.0, 1.0]))
     print(f"  cold pick index (Morton-sorted chunks of triangles, built in the background after loading): "
           f"{(time.perf_counter() - t) * 1000:.0f} ms")
 

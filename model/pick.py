@@ -114,7 +114,7 @@ def _pick_item(item: DrawItem, o: np.ndarray, d: np.ndarray, mode: str, tol: flo
     if len(item.points) == 0 or len(item.cells) == 0:
         return None
     mask = part_mask(item, mode)
-    index = _index(item)
+    index = pick_index(item)
     if item.kind == "triangles" and item.fill == 0:
         found = index.intersect(o, d, _CULL.get(item.backfacing, 0))
         if found is None:
@@ -153,7 +153,7 @@ def _pick_item(item: DrawItem, o: np.ndarray, d: np.ndarray, mode: str, tol: flo
     return hit
 
 
-def _face_part(item, index: "_Index", face: int, mask: int, position, t: float, reach: float) -> Hit:
+def _face_part(item, index: "PickIndex", face: int, mask: int, position, t: float, reach: float) -> Hit:
     """The part a hit on ``face`` reports: a vertex or edge within reach when asked for, else the face."""
     if not mask:
         return _hit(item, "object", None, (), position, t)
@@ -176,7 +176,7 @@ def _face_part(item, index: "_Index", face: int, mask: int, position, t: float, 
     return _hit(item, "face", face, vertices, position, t)
 
 
-def _vertex_hit(item, index: "_Index", candidates: np.ndarray, position, t: float) -> Hit:
+def _vertex_hit(item, index: "PickIndex", candidates: np.ndarray, position, t: float) -> Hit:
     pts = item.points[candidates]
     best = int(candidates[int(np.argmin(np.linalg.norm(pts - position, axis=1)))])
     vid = int(index.vertex_ids[best])
@@ -190,10 +190,10 @@ def _hit(item: DrawItem, part: str, index: int | None, vertices: tuple, position
 
 # -- per-item index (cached) ---------------------------------------------------------------------------
 
-_CACHE: dict[tuple, "_Index"] = {}
+_CACHE: dict[tuple, "PickIndex"] = {}
 
 
-def _index(item: DrawItem) -> "_Index":
+def pick_index(item: DrawItem) -> "PickIndex":
     """The item's pick index, reused across re-evaluations while its geometry is unchanged."""
     key = (item.path, item.kind)
     cached = _CACHE.get(key)
@@ -201,7 +201,7 @@ def _index(item: DrawItem) -> "_Index":
         return cached
     if len(_CACHE) > 4096:
         _CACHE.clear()
-    index = _CACHE[key] = _Index(item)
+    index = _CACHE[key] = PickIndex(item)
     return index
 
 
@@ -209,7 +209,9 @@ def clear_cache() -> None:
     _CACHE.clear()
 
 
-class _Index:
+class PickIndex:
+    """Per-item numbering (vertex ids, face rings, edge numbers) and the chunked triangle index, built lazily."""
+
     def __init__(self, item: DrawItem):
         self.points = item.points
         self.cells = item.cells
@@ -269,6 +271,13 @@ class _Index:
         _, sorted_parts, order = self._face_cells
         lo, hi = np.searchsorted(sorted_parts, face), np.searchsorted(sorted_parts, face, side="right")
         return np.sort(order[lo:hi])
+
+    def edge_key(self, number: int) -> int | None:
+        """The (min << 32 | max) vertex-id key of edge ``number`` (its numbering is built by edge_number)."""
+        if self._edges is None:
+            self.edge_number((0, 0))
+        at = np.flatnonzero(self._edges["numbers"] == number)
+        return int(self._edges["keys"][at[0]]) if len(at) else None
 
     def edge_number(self, ends: tuple[int, int]) -> int:
         """Index of an undirected edge (in vertex ids) among all faces' boundary edges, first appearance first."""

@@ -19,7 +19,7 @@ from PySide6.QtCore import QEvent, QObject, QPoint, QRect, QSize, Qt, QTimer, Si
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QComboBox, QLabel, QRubberBand, QSpinBox
 
-from threedmf.model.pick import Hit, MODES, _index, pick_ray
+from threedmf.model.pick import MODES, Hit, pick_index, pick_ray
 from threedmf.model.selection import PartRef
 
 from .picking import ray_at
@@ -292,7 +292,7 @@ def part_of(hit: Hit) -> PartRef | None:
 
 def _warm(items) -> None:
     for item in items:
-        index = _index(item)
+        index = pick_index(item)
         index.intersect(np.zeros(3), np.array([0.0, 0.0, 1.0]))  # builds the chunk boxes
 
 
@@ -323,7 +323,7 @@ def _inside_box(item, kind: str | None, project, lo, hi) -> list[int] | None:
         return None
     if kind is None or not part_mask(item, kind):
         return []
-    index = _index(item)
+    index = pick_index(item)
     if kind == "vertex":
         return sorted(set(index.vertex_ids[inside].tolist()))
     cells = np.asarray(item.cells).reshape(len(item.cells), -1)
@@ -354,7 +354,7 @@ def object_actor(item, color) -> vtk.vtkActor:
 
 def part_actors(item, kind: str, index: int, color) -> list[vtk.vtkActor]:
     """Overlay actors drawing one face, edge or vertex of ``item`` (3DMF numbering)."""
-    pidx = _index(item)
+    pidx = pick_index(item)
     if kind == "face":
         cells = np.asarray(item.cells).reshape(len(item.cells), -1)
         chosen = cells[np.asarray(item.cell_parts) == index]
@@ -377,13 +377,10 @@ def part_actors(item, kind: str, index: int, color) -> list[vtk.vtkActor]:
             edges = _cell_edges(cells)
             ids = pidx.vertex_ids[edges]
             keys = np.minimum(ids[:, 0], ids[:, 1]) << 32 | np.maximum(ids[:, 0], ids[:, 1])
-            numbered = pidx._edges  # built when the edge was picked
-            if numbered is None:
+            key = pidx.edge_key(int(index))
+            if key is None:
                 return []
-            at = np.flatnonzero(numbered["numbers"] == index)
-            if not len(at):
-                return []
-            chosen = edges[keys == numbered["keys"][at[0]]][:1]
+            chosen = edges[keys == key][:1]
         if not len(chosen):
             return []
         return [_actor(_polydata(item.points, chosen), color, width=4.0)]
