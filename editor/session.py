@@ -108,5 +108,7 @@ class Session(QObject):
 
     def is_hidden(self, path: Path) -> bool:
         """Hidden itself or under a hidden object (the view skips it; the file is unchanged)."""
+        if not self.hidden:
+            return False
         path = tuple(path)
         return any(path[:i] in self.hidden for i in range(1, len(path) + 1))

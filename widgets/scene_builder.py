@@ -27,7 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import vtk
-from threedmf.model.scene import DrawItem, Scene, evaluate
+from threedmf.model.scene import DrawItem, Scene
+from threedmf.model.scene.incremental import SceneCache
 from vtk.util.numpy_support import vtk_to_numpy
 
 from .scene_vtk import (
@@ -70,6 +71,7 @@ class Prepared:
     file_lights: bool
     bounds: tuple | None = None  # Scene.bounds(), computed in one numpy pass
     seconds: float = 0.0  # how long prepare took
+    cache: SceneCache | None = None  # the evaluation it came from, for incremental updates after install
 
 
 class Cancelled(Exception):
@@ -84,6 +86,7 @@ class SceneBuilder:
         self.is_hidden = is_hidden  # view-only: items it accepts are not drawn
         self.file_lights = True  # False: a headlight instead of the file's lights
         self.scene: Scene | None = None
+        self.cache = SceneCache()  # per top-level object evaluation, so an edit re-evaluates only what it touched
         self.built: list[_Built] = []
         self.last_rebuilt = 0  # actors built anew by the last update
         self.last_restyled = 0  # actors that only got a new look (property or colour array)
@@ -92,7 +95,8 @@ class SceneBuilder:
 
     # -- building ---------------------------------------------------------------------------
     def build(self, doc) -> Scene:
-        return self.build_scene(evaluate(doc))
+        self.cache = SceneCache()
+        return self.build_scene(self.cache.evaluate(doc))
 
     def build_scene(self, scene: Scene) -> Scene:
         self.install(self.prepare(scene))
@@ -125,6 +129,7 @@ class SceneBuilder:
         scene.bounds = lambda: bounds
         self.scene = scene
         self.built = prepared.built
+        self.cache = prepared.cache if prepared.cache is not None else SceneCache()
         restyle = prepared.fill_override != self.fill_override or prepared.file_lights != self.file_lights
         self._set_lights(scene)
         for b in self.built:
@@ -141,12 +146,13 @@ class SceneBuilder:
         self.built = []
         self.scene = Scene()  # empty, not None: the camera code keeps working while a build runs
 
-    def update(self, doc) -> int:
-        """Re-evaluate ``doc``; rebuild the actors whose items differ. Returns how many actors changed."""
+    def update(self, doc, change=None) -> int:
+        """Re-evaluate ``doc`` (only what ``change``, the edit since the last call, touched, when given);
+        rebuild the actors whose items differ. Returns how many actors changed."""
         if self.scene is None:
             self.build(doc)
             return len(self.built)
-        return self.update_scene(evaluate(doc))
+        return self.update_scene(self.cache.evaluate(doc, change))
 
     def update_scene(self, new_scene: Scene) -> int:
         """Show ``new_scene``, keeping, restyling or rebuilding each actor. Returns rebuilt + restyled."""
@@ -358,5 +364,8 @@ def same_geometry(a: DrawItem, b: DrawItem) -> bool:
 
 
 def same_item(a: DrawItem, b: DrawItem) -> bool:
-    """Whether two draw items would give the same actor."""
+    """Whether two draw items would give the same actor (the same item object, reused by incremental
+    evaluation, trivially does)."""
+    if a is b:
+        return True
     return a.material == b.material and same_geometry(a, b)

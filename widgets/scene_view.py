@@ -33,7 +33,8 @@ from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import QMenu, QToolBar, QVBoxLayout, QWidget
 from pyvistaqt import QtInteractor
-from threedmf.model.scene import evaluate
+from threedmf.model.commands import Change
+from threedmf.model.scene.incremental import SceneCache
 
 from .highlight import SelectionHighlight
 from .offscreen import DEFAULT_BACKGROUND
@@ -121,10 +122,12 @@ def _build_in_background(builder: SceneBuilder, doc, build: _Build) -> None:
     gc.disable()
     try:
         with _prompt_switching():
-            scene = evaluate(doc)
+            cache = SceneCache()
+            scene = cache.evaluate(doc)
             if build.cancel.is_set():
                 return
             build.result = builder.prepare(scene, build.cancel.is_set)
+            build.result.cache = cache
     except Cancelled:
         return
     except Exception as exc:  # an edit raced the evaluation, or a defect: the UI thread builds instead
@@ -187,6 +190,8 @@ class SceneView(QWidget):
         self._build_ids = 0
         self._after_build: str | None = None  # work requested during the build, done after it
         self._staging = None  # (scene, actor batches) still to upload after a background build
+        self._changes = Change()  # what the edits since the last update touched
+        self._changes_known = True  # False: an edit raced a background build, so evaluate everything
 
         self.toolbar = QToolBar("View", self)
         self.toolbar.setObjectName("sceneViewToolbar")
@@ -203,7 +208,7 @@ class SceneView(QWidget):
         layout.addWidget(self.plotter, 1)
         self.plotter.installEventFilter(self)
 
-        session.changed.connect(lambda change: self._request("update"))
+        session.changed.connect(self._on_changed)
         session.replaced.connect(self._on_replaced)
         session.visibility_changed.connect(lambda: self._request("visibility"))
         session.selection_changed.connect(self._on_selection)
@@ -261,6 +266,14 @@ class SceneView(QWidget):
                 self.fill_action, self.headlight_action, self.axes_action]
 
     # -- session signals -------------------------------------------------------------------
+    def _on_changed(self, change) -> None:
+        """An edit: remember what it touched (so only that is re-evaluated) and schedule an update."""
+        if self.building or self._staging is not None:
+            self._changes_known = False  # the scene being built predates it: the next update is a full one
+        self._changes.fields.extend(change.fields)
+        self._changes.structure.extend(change.structure)
+        self._request("update")
+
     def _request(self, what: str) -> None:
         if RANK[what] > RANK[self._pending]:
             self._pending = what
@@ -286,7 +299,9 @@ class SceneView(QWidget):
                 self._after_build = pending
             pending = None
         if pending == "update":
-            self.builder.update(self.session.doc)
+            change, self._changes = self._changes, Change()
+            self.builder.update(self.session.doc, change if self._changes_known else None)
+            self._changes_known = True
             self._refresh_cameras()
         elif pending == "visibility":
             self.builder.refresh()
@@ -302,6 +317,7 @@ class SceneView(QWidget):
     def _replace(self) -> None:
         """A new document: built here when small, else in a worker thread while the window runs on."""
         self._abandon_build()
+        self._changes, self._changes_known = Change(), True  # edits before it no longer matter
         if self.background_builds and is_large(self.session.doc):
             self._start_build()
         else:

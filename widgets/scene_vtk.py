@@ -172,7 +172,14 @@ def marker_actor(item: DrawItem) -> vtk.vtkActor2D:
 
 
 def look_of(item: DrawItem) -> tuple:
-    """What must be equal for two items to share an actor."""
+    """What must be equal for two items to share an actor (kept on the item: items do not change)."""
+    look = item.__dict__.get("_look")
+    if look is None:
+        look = item.__dict__["_look"] = _look(item)
+    return look
+
+
+def _look(item: DrawItem) -> tuple:
     m = item.material
     per_point = item.point_colors is not None  # the diffuse colour itself becomes per-cell colour when merged
     return (item.kind, per_point, m.specular, m.specular_control, m.opacity, m.ambient, m.emissive,

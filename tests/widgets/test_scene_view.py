@@ -113,6 +113,7 @@ def test_colour_edit_restyles_without_rebuilding_and_undo_restores(view):
     assert view.session.push(SetField(MESH_COLOUR, "diffuseColor", (1.0, 1.0, 0.0), control="test"))
     assert near(colour(view, at(view, *MESH)), (255, 255, 0)), "the new colour is drawn"
     assert view.builder.last_rebuilt == 0 and view.builder.last_restyled == 1
+    assert not view.builder.cache.last_full, "only the edited top-level object was evaluated again"
     assert next(b.actor for b in view.builder.built if b.paths == (("3",),)) is mesh_actor, "same actor, new property"
     view.session.undo()
     view.render_now()
