@@ -95,8 +95,11 @@ class SceneBuilder:
 
     # -- building ---------------------------------------------------------------------------
     def build(self, doc) -> Scene:
-        self.cache = SceneCache()
-        return self.build_scene(self.cache.evaluate(doc))
+        cache = SceneCache()
+        prepared = self.prepare(cache.evaluate(doc))
+        prepared.cache = cache
+        self.install(prepared)
+        return prepared.scene
 
     def build_scene(self, scene: Scene) -> Scene:
         self.install(self.prepare(scene))
