@@ -304,7 +304,9 @@ class SceneBuilder:
         if not isinstance(actor, vtk.vtkActor):
             return  # markers are images: nothing to restyle
         first = b.items[0]
-        actor.SetProperty(item_property(first, self.fill_override, textured=actor.GetTexture() is not None))
+        # copied into the actor's own property: a new property object makes VTK recheck the actor's
+        # buffers on the next frame, which costs a million-triangle mesh a few per cent of a frame
+        actor.GetProperty().DeepCopy(item_property(first, self.fill_override, textured=actor.GetTexture() is not None))
         self._ambient(actor, first)
 
     def _set_lights(self, scene: Scene) -> None:
