@@ -39,17 +39,12 @@ WIDTH, HEIGHT = 1280, 800
 
 
 def sphere_trimesh(n_tri: int):
-    """A TriMesh node of about ``n_tri`` triangles on a unit sphere, with a DiffuseColor attribute set."""
+    """The render bench's sphere TriMesh of about ``n_tri`` triangles, with a DiffuseColor attribute set."""
     from threedmf.model import CATALOGUE, Node, new
 
-    side = int(np.sqrt(n_tri / 2)) + 1
-    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, side), np.linspace(0.1, np.pi - 0.1, side), indexing="ij")
-    pts = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)], -1).reshape(-1, 3).astype(np.float32)
-    r, c = np.meshgrid(np.arange(side - 1), np.arange(side - 1), indexing="ij")
-    a = (r * side + c).reshape(-1)
-    tris = np.concatenate([np.stack([a, a + side, a + 1], 1), np.stack([a + 1, a + side, a + side + 1], 1)])[:n_tri]
-    mesh = new("TriMesh", numTriangles=len(tris), numPoints=len(pts), triangles=tris.astype(np.uint32), points=pts,
-               bBoxMin=(-1.0, -1.0, -1.0), bBoxMax=(1.0, 1.0, 1.0))
+    from bench.render_bench import sphere_mesh
+
+    mesh = sphere_mesh(n_tri)
     mesh.children.append(Node(CATALOGUE["AttributeSet"], {}, [new("DiffuseColor", diffuseColor=(0.8, 0.3, 0.2))]))
     return mesh
 

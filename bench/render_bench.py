@@ -29,9 +29,9 @@ if not os.environ.get("DISPLAY"):
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
 
 
-def make_trimesh_file(path: Path, n_tri: int) -> None:
-    from threedmf.io import write
-    from threedmf.model import Document, new
+def sphere_mesh(n_tri: int):
+    """A TriMesh node of about ``n_tri`` triangles on a unit sphere (numpy-built)."""
+    from threedmf.model import new
 
     side = int(np.sqrt(n_tri / 2)) + 1
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, side), np.linspace(0.1, np.pi - 0.1, side), indexing="ij")
@@ -39,9 +39,15 @@ def make_trimesh_file(path: Path, n_tri: int) -> None:
     r, c = np.meshgrid(np.arange(side - 1), np.arange(side - 1), indexing="ij")
     a = (r * side + c).reshape(-1)
     tris = np.concatenate([np.stack([a, a + side, a + 1], 1), np.stack([a + 1, a + side, a + side + 1], 1)])[:n_tri]
-    mesh = new("TriMesh", numTriangles=len(tris), numPoints=len(pts), triangles=tris.astype(np.uint32), points=pts,
+    return new("TriMesh", numTriangles=len(tris), numPoints=len(pts), triangles=tris.astype(np.uint32), points=pts,
                bBoxMin=(-1.0, -1.0, -1.0), bBoxMax=(1.0, 1.0, 1.0))
-    write(Document(roots=[mesh]), path)
+
+
+def make_trimesh_file(path: Path, n_tri: int) -> None:
+    from threedmf.io import write
+    from threedmf.model import Document
+
+    write(Document(roots=[sphere_mesh(n_tri)]), path)
 
 
 def make_many_objects(path: Path, n: int) -> None:
