@@ -116,23 +116,11 @@ class SelectionHighlight:
         self._add(over)
 
     def _wire(self, poly: vtk.vtkPolyData, kind: str) -> vtk.vtkActor:
-        mapper = vtk.vtkPolyDataMapper()
-        mapper.SetInputData(poly)
-        mapper.ScalarVisibilityOff()
-        over = vtk.vtkActor()
-        over.SetMapper(mapper)
-        over.PickableOff()
-        prop = over.GetProperty()
-        prop.SetColor(*self.color)
-        prop.LightingOff()
-        if kind == "triangles":
-            prop.SetRepresentationToWireframe()  # width 1: wider lines are drawn several times over in core GL
-        elif kind == "lines":
-            prop.SetLineWidth(4.0)
-        else:
-            prop.SetRepresentationToPoints()
-            prop.SetPointSize(8.0)
-        return over
+        if kind == "triangles":  # width 1: wider lines are drawn several times over in core GL
+            return overlay_actor(poly, self.color, wire=True)
+        if kind == "lines":
+            return overlay_actor(poly, self.color, width=4.0)
+        return overlay_actor(poly, self.color, point=8.0)
 
     def _outline(self, items, pad: bool = False, bounds=None) -> None:
         if bounds is not None:
@@ -143,18 +131,7 @@ class SelectionHighlight:
         if pad or np.any(hi - lo == 0):
             grow = max(float(np.max(hi - lo)) * 0.02, 1e-3)
             lo, hi = lo - grow, hi + grow
-        box = vtk.vtkOutlineSource()
-        box.SetBounds(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2])
-        box.Update()
-        mapper = vtk.vtkPolyDataMapper()
-        mapper.SetInputData(box.GetOutput())
-        over = vtk.vtkActor()
-        over.SetMapper(mapper)
-        over.PickableOff()
-        over.GetProperty().SetColor(*self.color)
-        over.GetProperty().LightingOff()
-        over.GetProperty().SetLineWidth(3.0)
-        self._add(over)
+        self._add(overlay_actor(outline_box(lo, hi), self.color, width=3.0))
         self.outlined.extend(it.path for it in items)
 
     def _add(self, actor: vtk.vtkActor) -> None:
@@ -177,3 +154,34 @@ def _subset(poly: vtk.vtkPolyData, mask: np.ndarray, kind: str) -> vtk.vtkPolyDa
     else:
         out.SetVerts(array)
     return out
+
+
+def outline_box(lo, hi) -> vtk.vtkPolyData:
+    """The twelve edges of the box from ``lo`` to ``hi``."""
+    box = vtk.vtkOutlineSource()
+    box.SetBounds(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2])
+    box.Update()
+    return box.GetOutput()
+
+
+def overlay_actor(poly, color, wire: bool = False, width: float = 1.0, opacity: float = 1.0, point: float = 0.0,
+                  spheres: bool = False) -> vtk.vtkActor:
+    """An unlit, unpickable actor in one colour for the overlay layer (selection, parts, preselection)."""
+    mapper = vtk.vtkPolyDataMapper()
+    mapper.SetInputData(poly)
+    mapper.ScalarVisibilityOff()
+    actor = vtk.vtkActor()
+    actor.SetMapper(mapper)
+    actor.PickableOff()
+    prop = actor.GetProperty()
+    prop.SetColor(*color)
+    prop.LightingOff()
+    prop.SetLineWidth(width)
+    prop.SetOpacity(opacity)
+    if wire:
+        prop.SetRepresentationToWireframe()
+    if point:
+        prop.SetRepresentationToPoints()
+        prop.SetPointSize(point)
+        prop.SetRenderPointsAsSpheres(spheres)
+    return actor

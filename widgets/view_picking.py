@@ -22,6 +22,7 @@ from PySide6.QtWidgets import QComboBox, QLabel, QRubberBand, QSpinBox
 from threedmf.model.pick import MODES, Hit, pick_index, pick_ray
 from threedmf.model.selection import PartRef
 
+from .highlight import outline_box, overlay_actor
 from .picking import ray_at
 
 SELECTED_PART = (1.0, 0.2, 0.9)  # magenta: apart from the amber object highlight
@@ -344,12 +345,8 @@ def _cell_edges(cells: np.ndarray) -> np.ndarray:
 def object_actor(item, color) -> vtk.vtkActor:
     """A thin wireframe of a whole item (or its outline box when it is huge)."""
     if len(item.cells) > 50_000:
-        lo, hi = item.points.min(axis=0), item.points.max(axis=0)
-        box = vtk.vtkOutlineSource()
-        box.SetBounds(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2])
-        box.Update()
-        return _actor(box.GetOutput(), color, width=2.0)
-    return _actor(_polydata(item.points, np.asarray(item.cells).reshape(len(item.cells), -1)), color, wire=True)
+        return overlay_actor(outline_box(item.points.min(axis=0), item.points.max(axis=0)), color, width=2.0)
+    return overlay_actor(_polydata(item.points, np.asarray(item.cells).reshape(len(item.cells), -1)), color, wire=True)
 
 
 def part_actors(item, kind: str, index: int, color) -> list[vtk.vtkActor]:
@@ -360,15 +357,16 @@ def part_actors(item, kind: str, index: int, color) -> list[vtk.vtkActor]:
         chosen = cells[np.asarray(item.cell_parts) == index]
         if not len(chosen):
             return []
-        fill = _actor(_polydata(item.points, chosen), color, opacity=0.45)
+        fill = overlay_actor(_polydata(item.points, chosen), color, opacity=0.45)
         ring = pidx.face_ring(int(index)) if chosen.shape[1] == 3 else np.unique(chosen)
-        outline = _actor(_polydata(item.points, np.c_[ring, np.roll(ring, -1)]), color, width=3.0)
+        outline = overlay_actor(_polydata(item.points, np.c_[ring, np.roll(ring, -1)]), color, width=3.0)
         return [fill, outline]
     if kind == "vertex":
         where = np.flatnonzero(pidx.vertex_ids == index)
         if not len(where):
             return []
-        return [_actor(_polydata(item.points[where[:1]], np.zeros((1, 1), np.int64)), color, point=12.0)]
+        dot = _polydata(item.points[where[:1]], np.zeros((1, 1), np.int64))
+        return [overlay_actor(dot, color, point=12.0, spheres=True)]
     if kind == "edge":
         cells = np.asarray(item.cells).reshape(len(item.cells), -1)
         if item.kind == "lines":
@@ -383,7 +381,7 @@ def part_actors(item, kind: str, index: int, color) -> list[vtk.vtkActor]:
             chosen = edges[keys == key][:1]
         if not len(chosen):
             return []
-        return [_actor(_polydata(item.points, chosen), color, width=4.0)]
+        return [overlay_actor(_polydata(item.points, chosen), color, width=4.0)]
     return []
 
 
@@ -399,24 +397,3 @@ def _polydata(points: np.ndarray, cells: np.ndarray) -> pv.PolyData:
     else:
         poly.SetVerts(array)
     return poly
-
-
-def _actor(poly, color, wire: bool = False, width: float = 1.0, opacity: float = 1.0, point: float = 0.0) -> vtk.vtkActor:
-    mapper = vtk.vtkPolyDataMapper()
-    mapper.SetInputData(poly)
-    mapper.ScalarVisibilityOff()
-    actor = vtk.vtkActor()
-    actor.SetMapper(mapper)
-    actor.PickableOff()
-    prop = actor.GetProperty()
-    prop.SetColor(*color)
-    prop.LightingOff()
-    prop.SetLineWidth(width)
-    prop.SetOpacity(opacity)
-    if wire:
-        prop.SetRepresentationToWireframe()
-    if point:
-        prop.SetRepresentationToPoints()
-        prop.SetPointSize(point)
-        prop.RenderPointsAsSpheresOn()
-    return actor
