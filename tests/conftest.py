@@ -114,6 +114,24 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
                 item.add_marker(pytest.mark.skip(reason=gui_reason))
 
 
+def main_window(tmp_path: Path, ini: Path | None = None, autosave_dir: Path | None = None):
+    """A MainWindow on temporary settings and recovery folder (never the user's own)."""
+    from PySide6.QtCore import QSettings, QStandardPaths
+
+    QStandardPaths.setTestModeEnabled(True)
+    from threedmf.editor.main_window import MainWindow
+    from threedmf.editor.settings import Settings
+
+    settings = Settings(QSettings(str(ini or tmp_path / "settings.ini"), QSettings.Format.IniFormat))
+    return MainWindow(settings=settings, autosave_dir=autosave_dir or tmp_path / "recovery")
+
+
+def open_and_wait(qtbot, window, path) -> None:
+    """Open ``path`` in ``window`` the way the File menu does, and wait until it is shown."""
+    with qtbot.waitSignal(window.file_ops.opened, timeout=20000):
+        window.file_ops.open_path(path, ask=False)
+
+
 # Hypothesis: random exploration on developers' machines; in CI (CI=true) the same examples every run,
 # so that a landing is decided by the code, not by the draw. (Run with THREEDMF_FUZZ_SCALE=N locally to
 # search harder.)

@@ -5,6 +5,8 @@ import json
 import os
 
 import pytest
+
+from tests.conftest import main_window
 from threedmf.editor.autosave import Autosave, pending
 from threedmf.editor.session import Session
 from threedmf.io import read
@@ -77,12 +79,7 @@ def test_a_failed_autosave_is_reported_not_raised(qtbot, tmp_path):
 
 
 def test_a_new_window_offers_and_restores_a_crashed_document(qtbot, tmp_path):
-    from PySide6.QtCore import QSettings, QStandardPaths
-
-    QStandardPaths.setTestModeEnabled(True)
     from threedmf.editor.app import offer_recovery
-    from threedmf.editor.main_window import MainWindow
-    from threedmf.editor.settings import Settings
 
     folder = tmp_path / "recovery"
     crashed = modified_session(tmp_path)
@@ -92,8 +89,7 @@ def test_a_new_window_offers_and_restores_a_crashed_document(qtbot, tmp_path):
     info["pid"] = 2 ** 22 + 12345  # that editor is gone
     saver.sidecar_path.write_text(json.dumps(info))
 
-    settings = Settings(QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat))
-    window = MainWindow(settings=settings, autosave_dir=folder)
+    window = main_window(tmp_path, autosave_dir=folder)
     try:
         offered = []
         assert offer_recovery(window, ask=lambda entries: offered.append(entries) or True) == 1

@@ -5,14 +5,14 @@ import os
 import threading
 
 import pytest
-from PySide6.QtCore import QMimeData, QPointF, QSettings, QStandardPaths, Qt, QUrl
+from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
 from PySide6.QtGui import QDragEnterEvent, QDropEvent
 from PySide6.QtWidgets import QApplication
 from threedmf.io import read, write
 from threedmf.model import new
 from threedmf.model.commands import Insert
 
-from tests.conftest import REPO_ROOT
+from tests.conftest import REPO_ROOT, main_window, open_and_wait
 
 pytestmark = pytest.mark.gui
 SAMPLE = REPO_ROOT / "editor" / "samples" / "sample.3dmf"
@@ -21,12 +21,7 @@ CORPUS_FILE = "jorio_Nanosaur__Diloph.3dmf"
 
 @pytest.fixture
 def window(qtbot, tmp_path):
-    QStandardPaths.setTestModeEnabled(True)
-    from threedmf.editor.main_window import MainWindow
-    from threedmf.editor.settings import Settings
-
-    settings = Settings(QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat))
-    win = MainWindow(settings=settings, autosave_dir=tmp_path / "recovery")
+    win = main_window(tmp_path)
     win.errors = []
     win.file_ops.show_error = lambda title, text: win.errors.append((title, text))
     win.file_ops.ask_save = lambda name: pytest.fail("unexpected save question")
@@ -34,11 +29,6 @@ def window(qtbot, tmp_path):
     win.file_ops.ask_save = lambda name: "discard"
     win.close()
     win.deleteLater()
-
-
-def open_and_wait(qtbot, window, path) -> None:
-    with qtbot.waitSignal(window.file_ops.opened, timeout=20000):
-        window.file_ops.open_path(path, ask=False)
 
 
 def edit(window) -> None:

@@ -4,12 +4,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from PySide6.QtCore import QObject, QSettings, QStandardPaths
+from PySide6.QtCore import QObject, QSettings
 from PySide6.QtGui import QKeySequence
 from threedmf.model import new
 from threedmf.model.commands import Insert
 
-from tests.conftest import REPO_ROOT
+from tests.conftest import REPO_ROOT, main_window, open_and_wait
 
 pytestmark = pytest.mark.gui
 SAMPLE = REPO_ROOT / "editor" / "samples" / "sample.3dmf"
@@ -19,15 +19,10 @@ CORPUS_FILE = "jorio_Nanosaur__Diloph.3dmf"
 @pytest.fixture
 def make_window(qtbot, tmp_path):
     """A MainWindow on temporary settings and recovery folder (never the user's own)."""
-    QStandardPaths.setTestModeEnabled(True)
-    from threedmf.editor.main_window import MainWindow
-    from threedmf.editor.settings import Settings
-
     made = []
 
     def make(ini: Path | None = None):
-        settings = Settings(QSettings(str(ini or tmp_path / "settings.ini"), QSettings.Format.IniFormat))
-        window = MainWindow(settings=settings, autosave_dir=tmp_path / "recovery")
+        window = main_window(tmp_path, ini)
         window.file_ops.ask_save = lambda name: pytest.fail(f"unexpected save question for {name}")
         window.file_ops.show_error = lambda title, text: pytest.fail(f"unexpected error box: {text}")
         made.append(window)
@@ -38,11 +33,6 @@ def make_window(qtbot, tmp_path):
         window.file_ops.ask_save = lambda name: "discard"
         window.close()
         window.deleteLater()
-
-
-def open_and_wait(qtbot, window, path) -> None:
-    with qtbot.waitSignal(window.file_ops.opened, timeout=20000):
-        window.file_ops.open_path(path, ask=False)
 
 
 def test_opens_a_corpus_file_with_every_dock(qtbot, make_window, corpus_dir):

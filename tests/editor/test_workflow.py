@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QSettings, QStandardPaths, Qt
+from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor
 
+from tests.conftest import main_window, open_and_wait
 from threedmf.io import read
 
 pytestmark = pytest.mark.gui
@@ -19,18 +20,12 @@ POLYGON = "jwwalker_Quesa__Polygon.3dmf"  # one white Polygon: AttributeSet with
 
 @pytest.fixture
 def window(qtbot, tmp_path, corpus_dir):
-    QStandardPaths.setTestModeEnabled(True)
-    from threedmf.editor.main_window import MainWindow
-    from threedmf.editor.settings import Settings
-
-    settings = Settings(QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat))
-    win = MainWindow(settings=settings, autosave_dir=tmp_path / "recovery")
+    win = main_window(tmp_path)
     win.file_ops.show_error = lambda title, text: pytest.fail(f"unexpected error box: {text}")
     win.resize(1200, 800)
     win.show()
     qtbot.waitExposed(win)
-    with qtbot.waitSignal(win.file_ops.opened, timeout=20000):
-        win.file_ops.open_path(corpus_dir / POLYGON, ask=False)
+    open_and_wait(qtbot, win, corpus_dir / POLYGON)
     yield win
     win.file_ops.ask_save = lambda name: "discard"
     win.close()

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QPoint, QSettings, QStandardPaths, Qt
+from PySide6.QtCore import QPoint, Qt
 
+from tests.conftest import main_window, open_and_wait
 from threedmf.io import read_bytes
 from threedmf.widgets.view_picking import PRESELECT, SELECTED_PART
 
@@ -131,19 +132,13 @@ def test_box_selection_of_objects_and_of_faces(qtbot, view):
 
 @pytest.fixture
 def window(qtbot, tmp_path):
-    QStandardPaths.setTestModeEnabled(True)
-    from threedmf.editor.main_window import MainWindow
-    from threedmf.editor.settings import Settings
-
     path = tmp_path / "scene.3dmf"
     path.write_bytes(SCENE)
-    win = MainWindow(settings=Settings(QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)),
-                     autosave_dir=tmp_path / "recovery")
+    win = main_window(tmp_path)
     win.resize(1300, 850)
     win.show()
     qtbot.waitExposed(win)
-    with qtbot.waitSignal(win.file_ops.opened, timeout=20000):
-        win.file_ops.open_path(path, ask=False)
+    open_and_wait(qtbot, win, path)
     yield win
     win.file_ops.ask_save = lambda name: "discard"
     win.close()
