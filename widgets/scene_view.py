@@ -454,6 +454,7 @@ class SceneView(QWidget):
 
     def _render(self) -> None:
         """Draw the scene, keep a copy of it without overlays, then draw the overlays over that copy."""
+        self._overlay_dirty = False
         self.renderer.ResetCameraClippingRange()
         window = self.plotter.render_window
         if not self.overlay.GetViewProps().GetNumberOfItems():
@@ -495,6 +496,7 @@ class SceneView(QWidget):
         window.AddRenderer(self.backdrop)
         window.AddRenderer(self.overlay)
         self._backdrop_fresh = False
+        self._overlay_dirty = False  # overlays changed since the last frame drew them
         self._scene_draws = 0  # frames that drew the scene
         self._clean_draw = -1  # the scene draw whose image, without overlays, is still in the frame buffer
         # any frame that draws the scene (an orbit, a resize) outdates the saved image
@@ -542,14 +544,15 @@ class SceneView(QWidget):
 
     def request_overlay_frame(self) -> None:
         """Redraw soon because only overlays changed (hover, picked parts): cheap while the scene is unchanged."""
+        self._overlay_dirty = True
         if self._pending is None and not self.building and self._staging is None:
             self._overlay_timer.start()
         else:
             self._timer.start()
 
     def _overlay_now(self) -> None:
-        if self._pending is not None or self._timer.isActive():
-            return  # a full frame is coming anyway
+        if self._pending is not None or self._timer.isActive() or not self._overlay_dirty:
+            return  # a full frame is coming anyway, or a frame since has drawn the overlays already
         if self._backdrop_ready():
             self._overlay_frame()
         else:
@@ -557,6 +560,7 @@ class SceneView(QWidget):
 
     def _overlay_frame(self) -> None:
         """Draw the saved scene image plus the overlays (the scene itself is not drawn)."""
+        self._overlay_dirty = False
         window = self.plotter.render_window
         self.renderer.SetDraw(0)
         self.backdrop.SetDraw(1)
