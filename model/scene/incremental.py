@@ -45,6 +45,7 @@ class SceneCache:
     def __init__(self) -> None:
         self.doc = None
         self.roots: list[_Root] = []
+        self.has_refs = False
         self.last_full = True  # whether the latest evaluation was a full one (for tests and benches)
 
     def evaluate(self, doc, change=None) -> Scene:
@@ -79,7 +80,7 @@ class SceneCache:
             if not path or not path[0].isdigit():
                 return None
             touched.add(int(path[0]))
-        if any(root.has_refs for root in self.roots) or any(i >= len(self.roots) for i in touched):
+        if self.has_refs or any(i >= len(self.roots) for i in touched):
             return None  # a reference may draw an edited object anywhere: redo it all
         return touched
 
@@ -93,6 +94,8 @@ class SceneCache:
             state = root.after.copy()
             self.roots.append(root)
             context.add(root)
+        # only a structure change (always a full evaluation) can add or remove a reference
+        self.has_refs = any(root.has_refs for root in self.roots)
         self.last_full = True
         return self._assemble()
 
