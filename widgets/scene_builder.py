@@ -51,15 +51,6 @@ class _Built:
     items: list[DrawItem] = field(default_factory=list)
     indices: list[int] = field(default_factory=list)  # the values of the actor's ``item`` cell array, per item
 
-    def item_for(self, index: int) -> DrawItem | None:
-        """The item whose cells carry ``index`` in the ``item`` cell array."""
-        if len(self.indices) == 1:
-            return self.items[0] if self.indices[0] == index else None
-        pos = np.searchsorted(self.indices, index)  # indices of one group grow with scene order
-        if pos < len(self.indices) and self.indices[pos] == index:
-            return self.items[int(pos)]
-        return None
-
 
 @dataclass
 class Prepared:
@@ -202,27 +193,6 @@ class SceneBuilder:
             self._set_lights(self.scene)
             for b in self.built:
                 self._restyle(b)
-
-    # -- queries -----------------------------------------------------------------------------
-    def built_for(self, actor) -> _Built | None:
-        for b in self.built:
-            if b.actor is actor:
-                return b
-        return None
-
-    def item_at(self, actor, cell_id: int) -> tuple[DrawItem, int] | None:
-        """(draw item, 3DMF part index) of cell ``cell_id`` of ``actor``, or None if it is not ours."""
-        b = self.built_for(actor)
-        if b is None or cell_id < 0 or not isinstance(actor, vtk.vtkActor):
-            return None
-        data = actor.GetMapper().GetInput().GetCellData()
-        items, parts = data.GetArray("item"), data.GetArray("part")
-        if items is None or cell_id >= items.GetNumberOfTuples():
-            return None
-        item = b.item_for(int(items.GetValue(cell_id)))
-        if item is None:
-            return None
-        return item, int(parts.GetValue(cell_id)) if parts is not None else -1
 
     # -- helpers ---------------------------------------------------------------------------------
     def _groups(self, scene: Scene) -> list[list[tuple[int, DrawItem]]]:
