@@ -14,12 +14,15 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable
+from typing import Any, Iterable
 
 import numpy as np
 
+from . import paths as _paths
 from .document import Document, Path
+from .history import History  # noqa: F401 - the one undo history, public here as before
 from .node import Node, Ref
+from .paths import join_path, parse_path  # noqa: F401 - public here as before
 
 
 class CommandError(ValueError):
@@ -32,10 +35,6 @@ class Change:
 
     fields: list[Path] = field(default_factory=list)
     structure: list[Path] = field(default_factory=list)
-
-
-def parse_path(path: Path | str) -> Path:
-    return tuple(p for p in path.split("/") if p) if isinstance(path, str) else tuple(path)
 
 
 def _slot(doc: Document, parent: Path, slot: str) -> list[Node]:
@@ -53,21 +52,11 @@ def _slot(doc: Document, parent: Path, slot: str) -> list[Node]:
 
 
 def split_path(path: Path) -> tuple[Path, str, int]:
-    """(parent path, slot, index) of the place a path names."""
-    if not path:
-        raise CommandError("the empty path names no object")
-    last = path[-1]
-    if last.isdigit():
-        return (), "roots", int(last)
-    if last[0] in "cm" and last[1:].isdigit():
-        return path[:-1], "members" if last[0] == "m" else "children", int(last[1:])
-    raise CommandError(f"cannot edit through the step {last!r}")
-
-
-def join_path(parent: Path, slot: str, index: int) -> Path:
-    if slot == "roots":
-        return (str(index),)
-    return parent + (f"{'m' if slot == 'members' else 'c'}{index}",)
+    """(parent path, slot, index) of the place a path names (:func:`paths.split_path`, refusing as a CommandError)."""
+    try:
+        return _paths.split_path(path)
+    except _paths.PathError as exc:
+        raise CommandError(str(exc)) from None
 
 
 class Command:
@@ -425,56 +414,3 @@ def check_child(parent: Node, child: Node) -> None:
         return
     raise CommandError(f"a {child.type_name} cannot be a child of a {parent.type_name}"
                        + (f" (allowed: {', '.join(sorted(allowed))})" if allowed else " (it takes no children)"))
-
-
-class History:
-    """An undo stack for scripts and tests (the editor uses QUndoStack with the same commands)."""
-
-    def __init__(self, doc: Document, on_change: Callable[[Change], None] | None = None):
-        self.doc = doc
-        self.done: list[Command] = []
-        self.undone: list[Command] = []
-        self.on_change = on_change
-        self.clean_index = 0
-
-    def push(self, command: Command) -> Change:
-        change = command.do(self.doc)
-        if self.clean_index > len(self.done):
-            self.clean_index = -1  # the saved state was undone and is now replaced: no longer reachable
-        merged = (self.done and self.done[-1].merge_key() is not None and len(self.done) > self.clean_index
-                  and self.done[-1].merge(command))
-        if not merged:
-            self.done.append(command)
-        self.undone.clear()
-        self._notify(change)
-        return change
-
-    def undo(self) -> Change | None:
-        if not self.done:
-            return None
-        command = self.done.pop()
-        change = command.undo(self.doc)
-        self.undone.append(command)
-        self._notify(change)
-        return change
-
-    def redo(self) -> Change | None:
-        if not self.undone:
-            return None
-        command = self.undone.pop()
-        change = command.do(self.doc)
-        self.done.append(command)
-        self._notify(change)
-        return change
-
-    @property
-    def is_clean(self) -> bool:
-        return len(self.done) == self.clean_index
-
-    def set_clean(self) -> None:
-        self.clean_index = len(self.done)
-
-    def _notify(self, change: Change) -> None:
-        if self.on_change is not None:
-            self.on_change(change)
-

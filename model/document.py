@@ -7,16 +7,17 @@ reference the step ``r`` enters its target.  String form: ``3/m5/c1``.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Iterator
+from typing import Any, Iterator
 
 from .findings import Finding
 from .node import Node, Ref
-
-Path = tuple[str, ...]
+from .paths import CHILD_FMT, MEMBER_FMT, ROOT_FMT, Path, format_path, parse_path, step
 
 FLAG_STREAM = 1
-FLAG_DATABASE = 2
+
+ChangeListener = Callable[[Any], None]  # receives a model.commands.Change
 
 
 @dataclass
@@ -41,11 +42,30 @@ class Document:
     path: str | None = None
     encoding: str = "binary"  # how it was read: "binary" or "text"
     byteorder: str = "big"
+    _listeners: list[ChangeListener] = field(default_factory=list, repr=False, compare=False)
+
+    # -- change events ---------------------------------------------------------------
+    def subscribe(self, listener: ChangeListener) -> None:
+        """``listener(change)`` after every command done, undone or redone through a History on this document.
+
+        The document announces its own changes, so every view (the editor's
+        panels, a script's cache) hears the same events whoever made the edit.
+        """
+        self._listeners.append(listener)
+
+    def unsubscribe(self, listener: ChangeListener) -> None:
+        if listener in self._listeners:
+            self._listeners.remove(listener)
+
+    def notify(self, change: Any) -> None:
+        """Tell every subscriber what a command changed (a History calls this; scripts that edit nodes directly may too)."""
+        for listener in list(self._listeners):
+            listener(change)
 
     # -- traversal -------------------------------------------------------
     def walk(self, follow_refs: bool = False) -> Iterator[tuple[Path, Node]]:
         """Every node with its path, in file order (depth first)."""
-        stack: list[tuple[Path, Node, frozenset]] = [((str(i),), n, frozenset()) for i, n in enumerate(self.roots)]
+        stack: list[tuple[Path, Node, frozenset]] = [((ROOT_FMT % i,), n, frozenset()) for i, n in enumerate(self.roots)]
         stack.reverse()
         while stack:
             path, node, seen = stack.pop()
@@ -53,9 +73,9 @@ class Document:
             pushed: list[tuple[Path, Node, frozenset]] = []
             if follow_refs and isinstance(node, Ref) and node.target is not None and id(node.target) not in seen:
                 pushed.append((path + ("r",), node.target, seen | {id(node.target)}))
-            pushed.extend((path + (f"c{i}",), c, seen) for i, c in enumerate(node.children))
+            pushed.extend((path + (CHILD_FMT % i,), c, seen) for i, c in enumerate(node.children))
             if node.members:
-                pushed.extend((path + (f"m{i}",), m, seen) for i, m in enumerate(node.members))
+                pushed.extend((path + (MEMBER_FMT % i,), m, seen) for i, m in enumerate(node.members))
             stack.extend(reversed(pushed))
 
     def nodes(self) -> Iterator[Node]:
@@ -71,8 +91,7 @@ class Document:
                 extend(reversed(node.children))
 
     def node_at(self, path: Path | str) -> Node:
-        if isinstance(path, str):
-            path = tuple(p for p in path.split("/") if p)
+        path = parse_path(path)
         node = self.roots[int(path[0])]
         for step in path[1:]:
             if step == "r":
@@ -97,7 +116,7 @@ class Document:
                 parts.append(f"{path[i - 1]}:{self.node_at(path[:i]).type_name}")
             except (KeyError, IndexError, ValueError):
                 parts.append(path[i - 1])
-        return "/".join(parts)
+        return format_path(parts)
 
     # -- summaries ---------------------------------------------------------
     def type_counts(self) -> dict[str, int]:
@@ -124,10 +143,6 @@ class Document:
     __hash__ = None  # type: ignore[assignment]
 
 
-def path_str(path: Path) -> str:
-    return "/".join(path)
-
-
 def child_path(scope: Path, index: int, in_group: bool, top: bool) -> Path:
     """Path of the ``index``-th object read in a scope, as :meth:`Document.walk` names it.
 
@@ -135,7 +150,7 @@ def child_path(scope: Path, index: int, in_group: bool, top: bool) -> Path:
     rest are its children; inside a group the objects are members.
     """
     if in_group:
-        return scope + (f"m{index}",)
+        return scope + (step("members", index),)
     if top:
-        return scope + (str(index),)
-    return scope if index == 0 else scope + (f"c{index - 1}",)
+        return scope + (step("roots", index),)
+    return scope if index == 0 else scope + (step("children", index - 1),)
