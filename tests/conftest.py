@@ -89,14 +89,35 @@ def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "corpus: reads the 3DMF corpus (skipped when it is absent)")
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config: pytest.Config) -> None:
+    """On a machine without a working Qt, switch pytest-qt off before it configures itself.
+
+    pytest-qt imports the Qt binding in its own ``pytest_configure`` and aborts the whole session when that
+    fails, which would stop ``pytest tests/model tests/io`` (pure Python) from running at all. The GUI test
+    modules skip themselves with ``pytest.importorskip`` instead.
+    """
+    plugin = config.pluginmanager.get_plugin("pytest-qt")
+    if plugin is None or _qt_import_error() is None:
+        return
+    config.pluginmanager.unregister(plugin)
+
+
+def _qt_import_error() -> str | None:
+    """Why the Qt modules pytest-qt needs cannot be imported, or None when they can."""
+    try:
+        import PySide6.QtTest  # noqa: F401
+        import PySide6.QtWidgets  # noqa: F401
+    except Exception as exc:  # ImportError, or OSError for a missing system library
+        return f"{type(exc).__name__}: {exc}"
+    return None
+
+
 def _gui_skip_reason() -> str | None:
     if not os.environ.get("DISPLAY"):
         return "no DISPLAY set (run the suite with: bash scripts/setup-test.sh)"
-    try:
-        import PySide6.QtWidgets  # noqa: F401
-    except Exception as exc:  # ImportError, or OSError for a missing system library
-        return f"PySide6 is not importable: {exc}"
-    return None
+    error = _qt_import_error()
+    return None if error is None else f"PySide6 is not importable: {error}"
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -1,10 +1,9 @@
-"""Checks of the test environment itself: the headless Qt + VTK stack renders, and the pure library
-does not drag the GUI stack in."""
+"""Checks of the test environment itself: the headless Qt + VTK stack renders.
+
+(That the pure library does not drag the GUI stack in is checked module by module in test_layers.py.)
+"""
 
 from __future__ import annotations
-
-import subprocess
-import sys
 
 import pytest
 
@@ -12,7 +11,12 @@ BACKGROUND = (26, 51, 102)  # 0-255 RGB, a colour nothing else in the scene has
 
 
 @pytest.mark.gui
-def test_qt_vtk_renders_red_cube_headless(qtbot):
+def test_qt_vtk_renders_red_cube_headless(request):
+    # Skipped, not an error, on a machine without the GUI stack (pytest tests/model tests/io must run there).
+    pytest.importorskip("PySide6.QtWidgets")
+    pytest.importorskip("pytestqt")
+    pytest.importorskip("pyvistaqt")
+    qtbot = request.getfixturevalue("qtbot")
     import numpy as np
     import pyvista as pv
     from pyvistaqt import QtInteractor
@@ -53,15 +57,3 @@ def test_qt_vtk_renders_red_cube_headless(qtbot):
     finally:
         plotter.close()
 
-
-def test_library_does_not_import_gui_stack(tmp_path):
-    code = (
-        "import sys, threedmf.model, threedmf.io\n"
-        "gui = sorted(m for m in sys.modules if m.startswith(('PySide6', 'vtk', 'pyvista')))\n"
-        "assert not gui, 'threedmf.model/threedmf.io imported: ' + ', '.join(gui[:10])\n"
-    )
-    # Run outside the repo so the source folders (io/, model/) are not shadowing anything via cwd.
-    result = subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120
-    )
-    assert result.returncode == 0, result.stderr

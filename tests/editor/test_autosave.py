@@ -6,6 +6,10 @@ import os
 
 import pytest
 
+pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
+pytest.importorskip("pyvistaqt")
+
 from tests.conftest import main_window
 from threedmf.editor.autosave import Autosave, pending
 from threedmf.editor.session import Session

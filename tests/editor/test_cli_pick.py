@@ -8,6 +8,9 @@ from pathlib import Path
 
 import pytest
 
+pytest.importorskip("vtk")
+pytest.importorskip("pyvista")
+
 # A 200 x 100 image of an orthographic camera looking down -z over x in [-2, 2], y in [-1, 1]; a TriMesh
 # square (tagged pick ID 7, faces reported) on the left and a Box (pick ID 9) on the right, nearer.
 SCENE = """3DMetafile ( 1 6 Normal toc> )

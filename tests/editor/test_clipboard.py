@@ -2,6 +2,10 @@
 from __future__ import annotations
 
 import pytest
+
+pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
+
 from threedmf.editor.clipboard import (
     NotThreeDMF,
     nodes_to_text,

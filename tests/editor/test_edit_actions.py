@@ -2,6 +2,10 @@
 from __future__ import annotations
 
 import pytest
+
+pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
+
 from threedmf.editor.edit_actions import EditActions
 from threedmf.editor.session import Session
 from threedmf.model import new

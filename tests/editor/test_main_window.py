@@ -4,6 +4,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+
+pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
+pytest.importorskip("pyvistaqt")
+
 from PySide6.QtCore import QObject, QSettings
 from PySide6.QtGui import QKeySequence
 from threedmf.model import new

@@ -8,6 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
+pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
+pytest.importorskip("pyvistaqt")
+
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor
 

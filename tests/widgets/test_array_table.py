@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
 
 from PySide6.QtCore import Qt  # noqa: E402
 

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip("pyvistaqt")
+pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
 pytestmark = pytest.mark.gui
 
 import vtk  # noqa: E402

@@ -2,6 +2,10 @@
 from __future__ import annotations
 
 import pytest
+
+pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
+
 from PySide6.QtCore import Qt
 from threedmf.editor.session import Session
 from threedmf.io import read

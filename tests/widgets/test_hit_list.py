@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import pytest
 
+pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
+
 from threedmf.model.document import Document
 from threedmf.model.node import new
 from threedmf.model.pick import Hit

@@ -4,6 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+pytest.importorskip("vtk")
+pytest.importorskip("pyvista")
+
 from threedmf.io import read
 from threedmf.model.pick import pick_ray
 

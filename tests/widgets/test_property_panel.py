@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
 
 from PySide6.QtCore import QPoint, Qt  # noqa: E402
 from PySide6.QtGui import QColor, QImage  # noqa: E402

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip("vtk")
+pytest.importorskip("pyvista")
 
 import vtk  # noqa: E402
 

@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip("pyvistaqt")
+pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
 pytestmark = pytest.mark.gui
 
 from PySide6.QtCore import QPoint, Qt

@@ -5,7 +5,8 @@ import time
 
 import pytest
 
-pytest.importorskip("PySide6")
+pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
 
 from PySide6.QtCore import QModelIndex, QPersistentModelIndex, Qt  # noqa: E402
 

@@ -5,6 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
+pytest.importorskip("PySide6.QtWidgets")
+pytest.importorskip("pytestqt")
+pytest.importorskip("pyvistaqt")
+
 from PySide6.QtCore import QPoint, Qt
 
 from tests.conftest import main_window, open_and_wait
