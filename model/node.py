@@ -68,10 +68,6 @@ class Node:
         return self.type.category if self.type is not None else "unknown"
 
     @property
-    def is_group(self) -> bool:
-        return self.members is not None
-
-    @property
     def is_container(self) -> bool:
         """True when the node is written as the root of a Container."""
         return bool(self.children) or self.boxed
