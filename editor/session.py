@@ -1,19 +1,25 @@
-"""One open document with its undo stack, selection and view-only state, as Qt signals.
+"""One open document with its history, selection and view-only state, as Qt signals.
 
 Every widget gets the Session and nothing else: it reads ``session.doc``,
 pushes model commands with :meth:`Session.push`, and re-reads the objects a
 ``changed`` signal names.  No widget keeps its own copy of model state.
+
+The model decides: ``history`` is the model's :class:`History` (the same
+class scripts use), the document announces its changes itself
+(``Document.subscribe``) and the selection batches its own reports; the
+Session only turns those into Qt signals.  ``undo_stack`` is a QUndoStack
+mirroring the history for QUndoView and the Edit menu (see :mod:`.undo`).
 """
 from __future__ import annotations
 
 from PySide6.QtCore import QObject, Signal
-from PySide6.QtGui import QUndoStack
 
 from threedmf.model.commands import Change, Command, CommandError
 from threedmf.model.document import Document, Path
+from threedmf.model.history import History
 from threedmf.model.selection import PartRef, Selection
 
-from .undo import UndoCommand
+from .undo import HistoryStack
 
 
 class Session(QObject):
@@ -27,7 +33,9 @@ class Session(QObject):
     def __init__(self, doc: Document | None = None, parent: QObject | None = None):
         super().__init__(parent)
         self.doc = doc if doc is not None else Document()
-        self.undo_stack = QUndoStack(self)
+        self.history = History(self.doc)
+        self.undo_stack = HistoryStack(self.history, self)
+        self.doc.subscribe(self._after)
         self.selection = Selection()
         self._selected_nodes: dict[Path, object] = {}  # path -> node, to drop paths that now name another object
         self.selection.connect(self._on_selection)
@@ -36,24 +44,19 @@ class Session(QObject):
 
     # -- editing ------------------------------------------------------------------
     def push(self, command: Command) -> bool:
-        """Do ``command`` and put it on the undo stack; a refused edit emits ``refused`` and returns False."""
+        """Do ``command`` and record it in the history; a refused edit emits ``refused`` and returns False."""
         try:
-            change = command.do(self.doc)
+            self.history.push(command)
         except CommandError as exc:
             self.refused.emit(str(exc))
             return False
-        self.undo_stack.push(UndoCommand(command, self._apply))
-        self._after(change)
         return True
 
     def undo(self) -> None:
-        self.undo_stack.undo()
+        self.history.undo()
 
     def redo(self) -> None:
-        self.undo_stack.redo()
-
-    def _apply(self, run) -> None:
-        self._after(run(self.doc))
+        self.history.redo()
 
     def _on_selection(self, added, removed) -> None:
         for path in removed:
@@ -63,6 +66,7 @@ class Session(QObject):
         self.selection_changed.emit(added, removed)
 
     def _after(self, change: Change) -> None:
+        """The document changed (through any History on it): fix the selection and hidden set, then tell the views."""
         if change.structure:
             self.selection.retain(lambda p: self.node_or_none(p) is self._selected_nodes.get(p, False))
             self.hidden = {p for p in self.hidden if self.exists(p)}
@@ -72,17 +76,20 @@ class Session(QObject):
     def set_document(self, doc: Document) -> None:
         """Replace the document: history, selection and hidden objects start afresh."""
         self.selection.clear()
-        self.undo_stack.clear()
+        self.doc.unsubscribe(self._after)
         self.hidden = set()
         self.doc = doc
+        self.history = History(doc)
+        self.undo_stack.attach(self.history)
+        doc.subscribe(self._after)
         self.replaced.emit()
 
     @property
     def modified(self) -> bool:
-        return not self.undo_stack.isClean()
+        return not self.history.is_clean
 
     def mark_saved(self) -> None:
-        self.undo_stack.setClean()
+        self.history.set_clean()
 
     # -- queries ----------------------------------------------------------------------
     def exists(self, path: Path) -> bool:
@@ -95,8 +102,10 @@ class Session(QObject):
             return None
 
     def select(self, paths, part: PartRef | None = None) -> None:
-        self.selection.set(paths)
-        self.selection.set_part(part)
+        """Select ``paths`` (and a picked part): one ``selection_changed`` at most."""
+        with self.selection.batch():
+            self.selection.set(paths)
+            self.selection.set_part(part)
 
     # -- view-only visibility ---------------------------------------------------------
     def set_hidden(self, path: Path, hidden: bool = True) -> None:

@@ -5,9 +5,18 @@ object drawn at two places can be selected at one of them.  Listeners get the
 paths added and removed by each change, so the tree and the 3D view update
 only what changed (usdview's selection model works the same way).  A selected
 *part* (face, edge or vertex of one object) rides along for picking.
+
+Changes made inside :meth:`Selection.batch` are reported once, at the end,
+as one (added, removed) difference against the state before the batch, so
+a click that sets paths and a part is one signal, not two or three.  The
+click rules (Ctrl toggles, Shift adds, a plain click replaces, empty space
+clears) live here too, as :func:`click_result`, so every view applies the
+same ones and they are tested without Qt.
 """
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
@@ -30,6 +39,8 @@ class Selection:
         self._parts: tuple[PartRef, ...] = ()
         self._listeners: list[Listener] = []
         self._part_listeners: list[Callable[[PartRef | None], None]] = []
+        self._depth = 0  # open batch() blocks
+        self._before: tuple[list[Path], PartRef | None] | None = None  # state when the outer batch opened
 
     # -- reading ---------------------------------------------------------------------
     @property
@@ -100,8 +111,7 @@ class Selection:
         if parts == self._parts:
             return
         self._parts = parts
-        for listener in list(self._part_listeners):
-            listener(self.part)
+        self._emit_part()
 
     # -- listening --------------------------------------------------------------------
     def connect(self, listener: Listener) -> None:
@@ -114,9 +124,84 @@ class Selection:
     def connect_part(self, listener: Callable[[PartRef | None], None]) -> None:
         self._part_listeners.append(listener)
 
+    @contextmanager
+    def batch(self) -> Iterator[Selection]:
+        """Report every change made in the block as one (added, removed) diff and one part change at its end.
+
+        Blocks nest; only the outermost reports.  Nothing is reported when the
+        block ends where it began.
+        """
+        if self._depth == 0:
+            self._before = (list(self._paths), self.part)
+        self._depth += 1
+        try:
+            yield self
+        finally:
+            self._depth -= 1
+            if self._depth == 0:
+                old, old_part = self._before
+                self._before = None
+                old_set, new_set = set(old), set(self._paths)
+                added = tuple(p for p in self._paths if p not in old_set)
+                removed = tuple(p for p in old if p not in new_set)
+                if added or removed:
+                    self._emit(added, removed)
+                if self.part != old_part:
+                    self._emit_part()
+
+    def click(self, path: Path | None, part: PartRef | None = None, toggle: bool = False, extend: bool = False) -> None:
+        """Apply a click on ``path`` (None: empty space) with Ctrl (``toggle``) or Shift (``extend``) held: one report."""
+        paths, parts = click_result(self._paths, self._parts, path, part, toggle, extend)
+        with self.batch():
+            self.set(paths)
+            self.set_parts(parts)
+
+    def select_box(self, paths: Iterable[Path], parts: Iterable[PartRef] = (), extend: bool = False) -> None:
+        """What a rubber band caught (Shift: added to the selection); one report."""
+        with self.batch():
+            self.set([*self._paths, *paths] if extend else paths)
+            self.set_parts(parts)
+
     def _emit(self, added: tuple[Path, ...], removed: tuple[Path, ...]) -> None:
+        if self._depth:
+            return  # the batch reports the whole difference when it ends
         for listener in list(self._listeners):
             listener(added, removed)
+
+    def _emit_part(self) -> None:
+        if self._depth:
+            return
+        for listener in list(self._part_listeners):
+            listener(self.part)
+
+
+def click_result(paths: Iterable[Path], parts: Iterable[PartRef], path: Path | None, part: PartRef | None,
+                 toggle: bool = False, extend: bool = False) -> tuple[list[Path], list[PartRef]]:
+    """The (paths, parts) a click leaves selected, given what was selected before.
+
+    * empty space (``path`` None): clears, unless Ctrl or Shift is held;
+    * a part with Ctrl: toggles it among the selected parts; with Shift: adds
+      it; its object joins the selection while any part is selected;
+    * an object with Ctrl: toggles it; with Shift: adds it (parts dropped);
+    * a plain click: just that object, with its part.
+    """
+    paths, parts = [tuple(p) for p in paths], list(parts)
+    if path is None:
+        return (paths, parts) if toggle or extend else ([], [])
+    path = tuple(path)
+    if part is not None and (toggle or extend):
+        if part in parts and toggle:
+            parts.remove(part)
+        elif part not in parts:
+            parts.append(part)
+        if parts and path not in paths:
+            paths.append(path)
+        return paths, parts
+    if toggle:
+        return ([p for p in paths if p != path] if path in paths else [*paths, path]), []
+    if extend:
+        return [*paths, path], []
+    return [path], [] if part is None else [part]
 
 
 def _unique(paths: Iterable[Path]) -> list[Path]:

@@ -1,4 +1,4 @@
-"""The Session: model commands on a QUndoStack, merged drags, refused edits and a selection that follows the tree."""
+"""The Session: the model History mirrored on a QUndoStack, merged drags, refused edits, a selection that follows the tree."""
 from __future__ import annotations
 
 import numpy as np
@@ -95,3 +95,91 @@ def test_replace_texture_and_duplicate(session):
     session.undo()
     session.undo()
     assert len(members) == 3 and session.doc.node_at("1")["width"] != 3
+
+
+def _script_and_editor_agree(session, steps):
+    """Run the same steps on a script's History and on the Session; compare after every step."""
+    from threedmf.model.compare import first_difference
+
+    script_doc = Document(roots=[new("DisplayGroup", members=[new("Triangle"), new("DiffuseColor"), new("Box")])])
+    script = cmd.History(script_doc)
+    for name, make in steps:
+        for target, push, undo, redo, save in (
+                (script, script.push, script.undo, script.redo, script.set_clean),
+                (session, session.push, session.undo, session.redo, session.mark_saved)):
+            if name == "push":
+                try:
+                    push(make())
+                except cmd.CommandError:
+                    pass
+            else:
+                {"undo": undo, "redo": redo, "save": save}[name]()
+        stack = session.undo_stack
+        assert first_difference(session.doc, script_doc) is None, name
+        assert (stack.count(), stack.index(), stack.isClean()) == (len(script), script.index, script.is_clean), name
+        assert session.history.clean_index == script.clean_index and session.modified == (not script.is_clean)
+        assert stack.cleanIndex() == script.clean_index, "the mirror's own clean index agrees"
+        assert stack.undoText() == script.undo_text and stack.redoText() == script.redo_text
+
+
+def test_a_scripts_history_and_the_editor_give_identical_results(session):
+    spin = [("push", lambda g=g: cmd.SetField("0/m1", "diffuseColor", (1.0, g, 0.0), control="spin"))
+            for g in (0.1, 0.2)]
+    _script_and_editor_agree(session, [
+        *spin, ("save", None), *spin,  # merged, then not merged into the saved state
+        ("push", lambda: cmd.Insert("0/m0", "children", 0, new("Box"))),  # refused: no trace
+        ("push", lambda: cmd.Delete("0/m2")), ("undo", None), ("undo", None), ("redo", None), ("undo", None),
+        ("undo", None), ("push", lambda: cmd.Delete("0/m0")),  # the saved state is replaced: unreachable
+        ("undo", None), ("redo", None), ("save", None), ("undo", None), ("undo", None), ("redo", None)])
+
+
+def test_qt_callers_go_through_the_model_history(session, qtbot):
+    from PySide6.QtCore import QItemSelectionModel
+    from PySide6.QtWidgets import QUndoView
+
+    for g in (0.1, 0.2, 0.3):
+        session.push(cmd.SetField("0/m1", "diffuseColor", (1.0, g, 0.0)))
+    changes = []
+    session.changed.connect(changes.append)
+    stack = session.undo_stack
+    undo_action = stack.createUndoAction(None, "Undo")
+    undo_action.trigger()  # the Edit menu: Qt's own slot
+    assert session.history.index == 2 and stack.index() == 2 and len(changes) == 1
+    assert undo_action.text() == "Undo Set diffuseColor"
+    view = QUndoView(stack)
+    qtbot.addWidget(view)
+    view.selectionModel().setCurrentIndex(view.model().index(0, 0), QItemSelectionModel.SelectionFlag.ClearAndSelect)
+    assert session.history.index == 0 and stack.index() == 0 and not session.modified  # a click on "<empty>"
+    assert session.doc.node_at("0/m1")["diffuseColor"] == (1.0, 1.0, 1.0) and len(changes) == 3
+    view.selectionModel().setCurrentIndex(view.model().index(3, 0), QItemSelectionModel.SelectionFlag.ClearAndSelect)
+    assert session.history.index == 3 and session.doc.node_at("0/m1")["diffuseColor"] == (1.0, 0.3, 0.0)
+    stack.resetClean()  # what the autosave restore does: modified until saved
+    assert session.modified and session.history.clean_index == -1 and stack.cleanIndex() == -1
+    stack.setClean()
+    assert not session.modified and session.history.clean_index == 3
+    session.history.undo()  # a script in the console drives the history directly: the mirror follows
+    assert stack.index() == 2 and not stack.isClean()
+
+
+def test_edits_made_through_any_history_reach_the_views_and_a_new_document_starts_afresh(session):
+    changes = []
+    session.changed.connect(changes.append)
+    session.select([("0", "m2")])
+    cmd.History(session.doc).push(cmd.Delete("0/m2"))  # a script's own history on the session's document
+    assert len(changes) == 1 and session.selection.paths == ()
+    old = session.doc
+    session.push(cmd.SetField("0/m1", "diffuseColor", (1.0, 0.0, 0.0)))
+    session.set_document(Document(roots=[new("Box")]))
+    assert session.undo_stack.count() == 0 and not session.modified and session.history.doc is session.doc
+    cmd.History(old).push(cmd.Delete("0/m0"))  # the old document no longer reaches the session
+    assert len(changes) == 2
+
+
+def test_select_with_a_part_is_one_signal(session):
+    from threedmf.model.selection import PartRef
+
+    seen = []
+    session.selection_changed.connect(lambda added, removed: seen.append((added, removed)))
+    session.select([("0", "m0")])
+    session.select([("0", "m2")], PartRef(("0", "m2"), "face", 0))
+    assert seen == [((("0", "m0"),), ()), ((("0", "m2"),), (("0", "m0"),))]

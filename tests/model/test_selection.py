@@ -47,3 +47,54 @@ def test_several_parts_from_a_box_and_the_first_as_the_part():
     assert sel.parts == tuple(parts) and sel.part == parts[0] and seen == [parts[0]]
     sel.set_part(None)
     assert sel.parts == () and seen[-1] is None
+
+
+def test_a_batch_reports_one_difference_and_one_part_change():
+    sel = Selection()
+    sel.set([("0",), ("1",)])
+    log, parts = [], []
+    sel.connect(lambda added, removed: log.append((added, removed)))
+    sel.connect_part(parts.append)
+    face = PartRef(("2",), "face", 3)
+    with sel.batch():
+        sel.set([("2",)])
+        sel.add([("3",)])
+        with sel.batch():  # nested: only the outermost reports
+            sel.remove([("3",)])
+            sel.set_part(face)
+        assert log == [] and parts == []
+    assert log == [((("2",),), (("0",), ("1",)))] and parts == [face]
+    with sel.batch():  # back where it began: nothing to report
+        sel.set([("9",)])
+        sel.set([("2",)])
+    assert len(log) == 1
+
+
+def test_click_rules():
+    from threedmf.model.selection import click_result
+
+    a, b = ("0",), ("1", "m2")
+    fa, fb = PartRef(a, "face", 1), PartRef(a, "face", 2)
+    assert click_result([a], [fa], b, None) == ([b], [])  # a plain click replaces
+    assert click_result([a], [], b, fb) == ([b], [fb])
+    assert click_result([a], [], b, None, toggle=True) == ([a, b], [])  # Ctrl toggles
+    assert click_result([a, b], [], b, None, toggle=True) == ([a], [])
+    assert click_result([a], [fa], b, None, extend=True) == ([a, b], [])  # Shift adds, parts dropped
+    assert click_result([a], [fa], a, fb, extend=True) == ([a], [fa, fb])  # Shift adds a part
+    assert click_result([a], [fa, fb], a, fa, toggle=True) == ([a], [fb])  # Ctrl toggles a part
+    assert click_result([], [], a, fa, toggle=True) == ([a], [fa])  # its object joins the selection
+    assert click_result([a], [fa], None, None) == ([], [])  # empty space clears
+    assert click_result([a], [fa], None, None, extend=True) == ([a], [fa])  # ...unless a modifier is held
+
+
+def test_a_click_is_one_report():
+    sel = Selection()
+    sel.set([("0",)])
+    log, parts = [], []
+    sel.connect(lambda added, removed: log.append((added, removed)))
+    sel.connect_part(parts.append)
+    face = PartRef(("1",), "face", 0)
+    sel.click(("1",), face)
+    assert log == [((("1",),), (("0",),))] and parts == [face]
+    sel.select_box([("2",)], [PartRef(("2",), "face", 1)], extend=True)
+    assert sel.paths == (("1",), ("2",)) and len(log) == 2 and len(parts) == 2
