@@ -93,10 +93,8 @@ def build_menus(window) -> dict[str, QAction]:
     view_menu.setObjectName("viewMenu")
     for dock in window.docks():
         view_menu.addAction(dock.toggleViewAction())
-    scene_actions = list(getattr(window.scene_view, "actions_list", list)())
-    if scene_actions:
-        view_menu.addSeparator()
-        view_menu.addActions(scene_actions)
+    view_menu.addSeparator()
+    view_menu.addActions(window.scene_view.actions_list())
     view_menu.addSeparator()
     actions["reset_layout"] = make_action(window, "reset_layout", "Reset &Layout", None, "reset_layout")
     view_menu.addAction(actions["reset_layout"])

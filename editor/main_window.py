@@ -15,9 +15,7 @@ from PySide6.QtGui import QCloseEvent, QDragEnterEvent, QDropEvent
 from PySide6.QtWidgets import (
     QApplication,
     QDockWidget,
-    QLineEdit,
     QMainWindow,
-    QToolBar,
     QUndoView,
     QWidget,
 )
@@ -81,10 +79,6 @@ class MainWindow(QMainWindow):
         self.resizeDocks([props, history], [560, 160], Qt.Orientation.Vertical)  # the properties need the room
         self.resizeDocks([findings], [170], Qt.Orientation.Vertical)
         self.resizeDocks([self.dock("objectTree"), props], [300, 430], Qt.Orientation.Horizontal)
-        toolbar = getattr(self.scene_view, "toolbar", None)
-        if isinstance(toolbar, QToolBar) and toolbar.parent() is not self.scene_view:
-            toolbar.setObjectName(toolbar.objectName() or "viewToolbar")
-            self.addToolBar(toolbar)
         self._default_state = self.saveState()
 
         self.actions_by_name = menus.build_menus(self)
@@ -142,14 +136,7 @@ class MainWindow(QMainWindow):
         if dock is not None:
             dock.show()
             dock.raise_()
-        focus = getattr(self.object_tree, "focus_filter", None)
-        if callable(focus):
-            focus()
-            return
-        field = getattr(self.object_tree, "filter_edit", None) or self.object_tree.findChild(QLineEdit)
-        if field is not None:
-            field.setFocus(Qt.FocusReason.ShortcutFocusReason)
-            field.selectAll()
+        self.object_tree.focus_filter()
 
     def quit(self) -> None:
         QApplication.closeAllWindows()
@@ -206,7 +193,5 @@ class MainWindow(QMainWindow):
         self.autosave.stop()
         self.autosave.discard()
         self.settings.save_window(self)
-        shutdown = getattr(self.scene_view, "shutdown", None)  # release OpenGL before the widgets go
-        if shutdown is not None:
-            shutdown()
+        self.scene_view.shutdown()  # release OpenGL before the widgets go
         event.accept()

@@ -147,15 +147,11 @@ def test_standard_shortcuts_and_menus(qtbot, make_window):
 
 
 def test_find_focuses_the_tree_filter(qtbot, make_window):
-    from PySide6.QtWidgets import QLineEdit
-
     window = make_window()
     window.show()
     qtbot.waitExposed(window)
     window.activateWindow()
-    field = window.object_tree.findChild(QLineEdit)
-    if field is None:
-        pytest.skip("the object tree has no filter box")
+    field = window.object_tree.filter_edit
     window.actions_by_name["find"].trigger()
     qtbot.waitUntil(field.hasFocus, timeout=2000)
 
