@@ -14,9 +14,10 @@ from PySide6.QtGui import QAction
 from PySide6.QtWidgets import (QAbstractItemView, QHeaderView, QLineEdit, QMenu, QStackedWidget, QTableView, QTreeView,
                                QVBoxLayout, QWidget)
 
-from threedmf.model.document import Path
+from threedmf.model.paths import Path, sort_paths
 
-from .tree_model import NAME, VISIBLE, DocumentTreeModel, FilterResultsModel, path_key
+from .session_api import SessionAPI
+from .tree_model import NAME, VISIBLE, DocumentTreeModel, FilterResultsModel
 
 _SELECT = QItemSelectionModel.SelectionFlag
 FILTER_DELAY_MS = 120  # typing pauses this long before the document is searched
@@ -39,7 +40,7 @@ class _TreeView(QTreeView):
 class ObjectTree(QWidget):
     """Tree of the session's document with filter, selection sync, drag-and-drop moves and a context menu."""
 
-    def __init__(self, session, parent: QWidget | None = None):
+    def __init__(self, session: SessionAPI, parent: QWidget | None = None):
         super().__init__(parent)
         self.setObjectName("objectTree")
         self.session = session
@@ -129,7 +130,7 @@ class ObjectTree(QWidget):
             rows = self.view.selectionModel().selectedRows(NAME)
             paths = [self.model.path_of(i) for i in rows]
             current = self.model.path_of(self.view.currentIndex())
-        ordered = sorted({p for p in paths if p}, key=path_key)
+        ordered = sort_paths(p for p in paths if p)
         if current in ordered:
             ordered.remove(current)
             ordered.append(current)

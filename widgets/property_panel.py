@@ -252,13 +252,13 @@ class PropertyPanel(QWidget):
         ok = self.session.push(command)
         if ok:
             self.status.clear()
-            self._last_push = (control, self.session.undo_stack.index()) if control else None
+            self._last_push = (control, self.session.history.index) if control else None
         return ok
 
     def _cancel_preview(self, editor: ColorEditor) -> None:
         """A cancelled colour dialog: undo its previews (they are one merged step on top of the stack)."""
         last = self._last_push
-        if last is not None and last[0] == editor.control_id and self.session.undo_stack.index() == last[1]:
+        if last is not None and last[0] == editor.control_id and self.session.history.index == last[1]:
             self.session.undo()
             self._last_push = None
 

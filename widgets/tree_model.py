@@ -21,7 +21,11 @@ any member lays out one chunk.
 Updates.  A command changes the document first and tells us afterwards, so the
 snapshots are what Qt believes; :meth:`DocumentTreeModel.sync` compares every
 snapshot with the document and emits the matching remove/insert/move
-signals.  Drops never move Qt rows: they build model ``Move`` commands.
+signals.  Drops never move Qt rows: the model plans them
+(:func:`threedmf.model.drop.plan_drop`, which asks the rule book) and the
+tree pushes the planned ``Move`` commands.  The rows, the flat search index
+and path order are model code too (:mod:`threedmf.model.tree_index`,
+:mod:`threedmf.model.paths`); this module only adapts them to Qt.
 """
 from __future__ import annotations
 
@@ -29,20 +33,20 @@ import json
 import os
 from bisect import bisect_left
 from collections.abc import Iterable
-from itertools import repeat
-from operator import attrgetter
 from typing import Any
 
-import numpy as np
 from PySide6.QtCore import QAbstractItemModel, QAbstractTableModel, QByteArray, QMimeData, QModelIndex, QObject, Qt
 from PySide6.QtGui import QBrush, QColor
 
-from threedmf.model.commands import Batch, Command, CommandError, Move
-from threedmf.model.document import Path
+from threedmf.model.commands import CommandError
+from threedmf.model.drop import drop_refusal, plan_drop
 from threedmf.model.node import Node, Ref
+from threedmf.model.paths import CHILD_FMT, MEMBER_FMT, ROOT_FMT, Path, format_path, order_key, parse_path, parse_step
 from threedmf.model.summary import describe
+from threedmf.model.tree_index import FlatIndex, find_definition, position, row_step, rows_of  # noqa: F401 - public here
 
 from .icons import category_icon
+from .session_api import SessionAPI
 
 MIME_TYPE = "application/x-3dmf-studio-paths"
 PATH_ROLE = Qt.ItemDataRole.UserRole + 1  # the row's path as "0/m3/c1"
@@ -55,54 +59,13 @@ _DISPLAY, _DECORATION, _TOOLTIP, _FOREGROUND, _CHECK = (
 _F = Qt.ItemFlag
 
 
-def rows_of(node: Node | None) -> list[Node]:
-    """The rows under a node: its children, then a group's members (a reference is a leaf)."""
-    if isinstance(node, Ref):
-        return []
-    if node.members is not None:
-        return node.children + node.members
-    return list(node.children)
-
-
-def path_key(path: Path) -> tuple:
-    """Sort key putting paths in document order (children before members, numbers numerically)."""
-    return tuple((0, int(s)) if s.isdigit() else ((0 if s[0] == "c" else 1), int(s[1:])) for s in path)
-
-
-def find_definition(doc, target: Node) -> Path | None:
-    """Where ``target`` itself (not a reference to it) sits in the tree.
-
-    A node object lives in exactly one list, so the first list holding it is
-    its definition; ``list.index`` compares by identity in C, which keeps a
-    100k-member group cheap.
-    """
-    stack: list[tuple[Path, list[Node], str]] = [((), doc.roots, "%d")]
-    while stack:
-        prefix, nodes, fmt = stack.pop()
-        try:
-            i = nodes.index(target)
-        except ValueError:
-            pass
-        else:
-            if nodes[i] is target:
-                return prefix + (fmt % i,)
-        for i, n in enumerate(nodes):
-            if (n.children or n.members) and not isinstance(n, Ref):
-                p = prefix + (fmt % i,)
-                if n.children:
-                    stack.append((p, n.children, "c%d"))
-                if n.members:
-                    stack.append((p, n.members, "m%d"))
-    return None
-
-
 def node_text(node: Node, definition: Path | None = None) -> str:
     """What a row shows: type, label, a short summary; a reference names its target and where it is defined."""
     if isinstance(node, Ref):
         t = node.target
         if t is None:
             return f"Reference → unresolved #{node.ref_id}"
-        where = f"defined at {'/'.join(definition)}" if definition else "not defined in this document"
+        where = f"defined at {format_path(definition)}" if definition else "not defined in this document"
         return f"Reference → {t.type_name}{_label(t)} ({where})"
     summary = describe(node)
     return f"{node.type_name}{_label(node)}" + (f" — {summary}" if summary else "")
@@ -153,18 +116,20 @@ class _Entry:
     def full_step(self, i: int) -> str:
         """Path step of the ``i``-th object under this node (children, then members)."""
         if self.parent is None:
-            return str(i)
-        return f"c{i}" if i < self.nc else f"m{i - self.nc}"
+            return ROOT_FMT % i
+        return CHILD_FMT % i if i < self.nc else MEMBER_FMT % (i - self.nc)
 
     def full_row(self, step: str) -> int | None:
+        """The row (children, then members) a path step names under this node; None if it names none."""
+        try:
+            slot, i = parse_step(step)
+        except ValueError:
+            return None
         if self.parent is None:
-            return int(step) if step.isdigit() else None
-        if step[:1] == "c" and step[1:].isdigit():
-            i = int(step[1:])
+            return i if slot == "roots" else None
+        if slot == "children":
             return i if i < self.nc else None
-        if step[:1] == "m" and step[1:].isdigit():
-            return self.nc + int(step[1:])
-        return None
+        return self.nc + i if slot == "members" else None
 
 
 class DocumentTreeModel(QAbstractItemModel):
@@ -176,10 +141,11 @@ class DocumentTreeModel(QAbstractItemModel):
     from Python, so expanding 100k rows at once would take seconds.
     """
 
-    def __init__(self, session, parent: QObject | None = None):
+    def __init__(self, session: SessionAPI, parent: QObject | None = None):
         super().__init__(parent)
         self.session = session
         self._defs: dict[int, Path | None] = {}
+        self._hover_reason: str | None = None  # last refusal shown while dragging
         self._clear()
         session.changed.connect(self._on_changed)
         session.replaced.connect(self.reset)
@@ -250,8 +216,8 @@ class DocumentTreeModel(QAbstractItemModel):
         if h < len(rows) and rows[h] is e.node:
             return h
         try:
-            h = _position(rows, e.node)
-        except (ValueError, StopIteration):
+            h = position(rows, e.node)
+        except ValueError:
             return -1
         e.hint = h
         return h
@@ -427,7 +393,7 @@ class DocumentTreeModel(QAbstractItemModel):
                 return f"{self.session.doc.describe_path(path)}\n{node_text(node)}" if path else None
             if role == PATH_ROLE:
                 path = self.path_of(index)
-                return "/".join(path) if path else None
+                return format_path(path) if path else None
             return None
         if role == _CHECK:
             hidden = getattr(self.session, "hidden", None)
@@ -479,13 +445,13 @@ class DocumentTreeModel(QAbstractItemModel):
     def mime_for_paths(self, paths: Iterable[Path]) -> QMimeData:
         """Drag data naming objects of this document by path."""
         data = QMimeData()
-        payload = {"doc": self._doc_token(), "paths": ["/".join(p) for p in paths]}
+        payload = {"doc": self._doc_token(), "paths": [format_path(p) for p in paths]}
         data.setData(MIME_TYPE, QByteArray(json.dumps(payload).encode()))
         return data
 
     def mimeData(self, indexes) -> QMimeData:
         paths = {self.path_of(i) for i in indexes if i.isValid()}
-        return self.mime_for_paths(sorted((p for p in paths if p), key=path_key))
+        return self.mime_for_paths(sorted((p for p in paths if p), key=order_key))
 
     def _decode(self, data: QMimeData) -> list[Path] | None:
         if data is None or not data.hasFormat(MIME_TYPE):
@@ -496,12 +462,28 @@ class DocumentTreeModel(QAbstractItemModel):
             return None
         if payload.get("doc") != self._doc_token():
             return None  # dragged from another document: paths would name other objects
-        return [tuple(s for s in p.split("/") if s) for p in payload.get("paths", [])]
+        return [parse_path(p) for p in payload.get("paths", []) if isinstance(p, str)]
 
     def canDropMimeData(self, data, action, row, column, parent) -> bool:
-        if self._decode(data) is None:
+        """Whether the drag may land here: the rule book's answer, so the view offers no drop the rules refuse.
+
+        The reason for a refusal goes to ``session.refused`` (the status bar)
+        once per place hovered, so the user sees why while dragging.
+        """
+        paths = self._decode(data)
+        target = self.drop_target(parent, row) if paths is not None else None
+        if target is None:
             return False
-        return not (row < 0 and isinstance(self.node_of(parent), Ref))
+        reason = self.drop_refusal(paths, *target)
+        if reason is not None and reason != self._hover_reason:
+            self.session.refused.emit(reason)
+        self._hover_reason = reason
+        return reason is None
+
+    def drop_refusal(self, paths: Iterable[Path], parent_path: Path, row: int) -> str | None:
+        """Why dropping ``paths`` at ``row`` of ``parent_path`` is refused (None: the rules allow it)."""
+        self.sync()
+        return drop_refusal(self.session.doc, paths, tuple(parent_path), row)
 
     def drop_target(self, parent: QModelIndex, row: int) -> tuple[Path, int] | None:
         """(object path, row among its children + members, -1 = onto it) for a Qt drop position."""
@@ -538,21 +520,21 @@ class DocumentTreeModel(QAbstractItemModel):
         ``row`` counts children, then members.  Onto an object means into a
         group's members, else its children.  The moves are tried on the
         document first (each ``Move`` takes paths valid at its own turn,
-        after the earlier ones), undone, and pushed as one undoable step; an
-        illegal one is refused through ``session.refused``.
+        after the earlier ones), undone, and pushed as one undoable step; a
+        drop the rule book refuses is refused through ``session.refused``
+        with its reason.
         """
         self.sync()
+        self._hover_reason = None  # the drag is over: the next one reports its refusals afresh
         try:
-            moves, moved = _plan_moves(self.session, paths, tuple(parent_path), row)
+            plan = plan_drop(self.session.doc, paths, tuple(parent_path), row)
         except CommandError as exc:
             self.session.refused.emit(str(exc))
             return False
-        if not moves:
+        command = plan.command
+        if command is None or not self.session.push(command):
             return False
-        command: Command = moves[0] if len(moves) == 1 else Batch(moves, text=f"Move {len(moved)} objects")
-        if not self.session.push(command):
-            return False
-        self.session.select([_locate(c) for c in moved])
+        self.session.select(plan.landed_paths())
         return True
 
     # -- updates -----------------------------------------------------------------------
@@ -677,53 +659,18 @@ def _shift(old: list, new: list) -> tuple[tuple[int, int], tuple[int, int]] | No
     if not old or not new:
         return None
     try:
-        d = _position(new, old[0])  # rows came in at the front
-    except (ValueError, StopIteration):
+        d = position(new, old[0])  # rows came in at the front
+    except ValueError:
         d = -1
     if 0 < d and n_new - d <= n_old and new[d:] == old[:n_new - d]:
         return (n_new - d, n_old), (0, d)
     try:
-        d = _position(old, new[0])  # rows went out at the front
-    except (ValueError, StopIteration):
+        d = position(old, new[0])  # rows went out at the front
+    except ValueError:
         d = -1
     if 0 < d and n_old - d <= n_new and old[d:] == new[:n_old - d]:
         return (0, d), (n_old - d, n_new)
     return None
-
-
-def _plan_moves(session, paths, parent_path: Path, row: int) -> tuple[list[Move], list[Chain]]:
-    """The Move commands of a drop, tried on the document and undone again; raises CommandError."""
-    doc = session.doc
-    sources = _outermost(p for p in paths if p and "r" not in p and session.node_or_none(p) is not None)
-    if not sources:
-        raise CommandError("nothing to move")
-    if parent_path:
-        owner = doc.node_at(parent_path)
-        if isinstance(owner, Ref):
-            raise CommandError("a Reference holds no objects; drop onto its definition instead")
-        nc = len(owner.children)
-        if row < 0:
-            slot, pos = ("members", len(owner.members)) if owner.members is not None else ("children", nc)
-        elif row < nc or owner.members is None:
-            slot, pos = "children", min(row, nc)
-        else:
-            slot, pos = "members", row - nc
-        dest_list = owner.members if slot == "members" else owner.children
-    else:
-        slot, dest_list = "roots", doc.roots
-        pos = len(dest_list) if row < 0 else row
-    dest_chain = _chain(doc, parent_path)
-    chains = [_chain(doc, p) for p in sources]
-    moving = {id(c[-1][2]) for c in chains}
-    anchor = next((n for n in dest_list[pos:] if id(n) not in moving), None)
-    done: list[Move] = []
-    try:
-        for chain in chains:
-            done.extend(_moves_for(doc, chain, dest_chain, slot, dest_list, anchor))
-    finally:
-        for move in reversed(done):
-            move.undo(doc)
-    return done, [dest_chain + [(slot, dest_list, c[-1][2])] for c in chains]
 
 
 def _alive(e: _Entry | None) -> bool:
@@ -742,166 +689,11 @@ def _depth(e: _Entry) -> int:
     return d
 
 
-def _outermost(paths: Iterable[Path]) -> list[Path]:
-    """Distinct paths in document order, without those inside another (they move with it)."""
-    out: list[Path] = []
-    for p in sorted(set(map(tuple, paths)), key=path_key):
-        if not any(p[:len(q)] == q for q in out):
-            out.append(p)
-    return out
-
-
-# A chain is a path held as (slot, list, node) per level: the lists and nodes are stable objects,
-# so after earlier moves the current path is found again with list.index (identity, in C).
-Chain = list[tuple[str, list, Node]]
-
-
-def _chain(doc, path: Path) -> Chain:
-    chain: Chain = []
-    nodes: list[Node] = doc.roots
-    for k, step in enumerate(path):
-        if k == 0:
-            slot, lst = "roots", doc.roots
-        else:
-            node = chain[-1][2]
-            slot, lst = ("members", node.members) if step[0] == "m" else ("children", node.children)
-        nodes = lst
-        chain.append((slot, nodes, nodes[int(step.lstrip("cm"))]))
-    return chain
-
-
-def _position(lst: list, node: Node) -> int:
-    i = lst.index(node)
-    return i if lst[i] is node else next(k for k, n in enumerate(lst) if n is node)
-
-
-def _locate(chain: Chain) -> Path:
-    return tuple(str(i) if slot == "roots" else ("m" if slot == "members" else "c") + str(i)
-                 for slot, lst, node in chain for i in (_position(lst, node),))
-
-
-def _moves_for(doc, chain: Chain, dest_chain: Chain, slot: str, dest_list: list, anchor: Node | None) -> list[Move]:
-    """The Move (and, if needed, a preparatory reorder) putting one source before ``anchor``.
-
-    ``Move`` checks its destination before taking the source out and inserts
-    after, so the destination path must be the same in both states.  When
-    the source precedes an ancestor of the destination in the same list,
-    it is first moved to just after that ancestor (one more step in the
-    same undo entry), which removes the ambiguity.
-    """
-    moves: list[Move] = []
-    src_slot, src_list, node = chain[-1]
-    for _, lst, ancestor in dest_chain:
-        if lst is src_list:
-            j = _position(lst, ancestor)
-            if ancestor is not node and _position(lst, node) < j:
-                step = Move(_locate(chain), _locate(chain[:-1]), src_slot, j)
-                step.do(doc)
-                moves.append(step)
-            break
-    index = len(dest_list) if anchor is None else _position(dest_list, anchor)
-    if src_list is dest_list:
-        i = _position(src_list, node)
-        if i < index:
-            index -= 1
-        if i == index:
-            return moves
-    move = Move(_locate(chain), _locate(dest_chain), slot, index)
-    move.do(doc)
-    moves.append(move)
-    return moves
-
-
 # -- flat search results --------------------------------------------------------------------
-class FlatIndex:
-    """Every object of a document in file order, with its parent's position, for the filter.
-
-    Runs of objects without children are copied in bulk, and paths are only
-    made for the matches the user looks at, so indexing 100k objects takes
-    tens of milliseconds and each search a few.
-    """
-
-    def __init__(self, doc):
-        nodes: list[Node] = []
-        parents: list[int] = []  # position of the parent object, -1 at the top level
-        rows: list[int] = []  # row under the parent (children, then members)
-        self.nodes, self.parents, self.rows = nodes, parents, rows
-        self._paths: dict[int, Path] = {}
-        self._where: dict[int, int] | None = None
-        self._codes: np.ndarray | None = None
-
-        def scan(lst: list[Node], parent: int) -> None:
-            prev = 0
-            for b in [i for i, n in enumerate(lst) if (n.children or n.members) and not isinstance(n, Ref)]:
-                base = len(nodes) - prev
-                nodes.extend(lst[prev:b + 1])
-                parents.extend(repeat(parent, b + 1 - prev))
-                rows.extend(range(prev, b + 1))
-                scan(rows_of(lst[b]), base + b)
-                prev = b + 1
-            nodes.extend(lst[prev:])
-            parents.extend(repeat(parent, len(lst) - prev))
-            rows.extend(range(prev, len(lst)))
-
-        scan(doc.roots, -1)
-
-    def __len__(self) -> int:
-        return len(self.nodes)
-
-    def path(self, i: int) -> Path:
-        cached = self._paths.get(i)
-        if cached is not None:
-            return cached
-        steps = []
-        k = i
-        while k >= 0:
-            parent, row = self.parents[k], self.rows[k]
-            if parent < 0:
-                steps.append(str(row))
-            else:
-                nc = len(self.nodes[parent].children)
-                steps.append(f"c{row}" if row < nc else f"m{row - nc}")
-            k = parent
-        path = self._paths[i] = tuple(reversed(steps))
-        return path
-
-    def position(self, node: Node) -> int | None:
-        """Where an object is in the flat list (None if not indexed)."""
-        if self._where is None:
-            self._where = {id(n): i for i, n in enumerate(self.nodes)}
-        return self._where.get(id(node))
-
-    def _tables(self) -> None:
-        """Type code per object (numpy) plus the few labelled and unknown objects, made at the first search."""
-        kinds = list(map(attrgetter("type"), self.nodes))  # C loops: ~10 ms per 100k objects
-        types = {t: code for code, t in enumerate(dict.fromkeys(kinds))}
-        self._codes = np.fromiter(map(types.__getitem__, kinds), np.int32, len(kinds))
-        self._types = types
-        labels = list(map(attrgetter("label"), self.nodes))
-        self._labels = [(i, text.lower()) for i, text in enumerate(labels) if text]
-        unknown = types.get(None)
-        self._unknown = [] if unknown is None else [
-            (i, self.nodes[i].type_name.lower()) for i in np.flatnonzero(self._codes == unknown).tolist()]
-
-    def search(self, needle: str) -> list[int]:
-        """Positions of objects whose type name or label contains ``needle`` (case-insensitive), in file order."""
-        needle = needle.strip().lower()
-        if not needle:
-            return []
-        if self._codes is None:
-            self._tables()
-        codes = [c for t, c in self._types.items() if t is not None and needle in t.name.lower()]
-        hits = np.flatnonzero(np.isin(self._codes, codes)) if codes else np.empty(0, np.intp)
-        extra = [i for i, text in self._labels if needle in text] + [i for i, text in self._unknown if needle in text]
-        if extra:
-            hits = np.union1d(hits, np.asarray(extra, np.intp))
-        return hits.tolist()
-
-
 class FilterResultsModel(QAbstractTableModel):
     """Matches of the filter as a flat list: name (with icon) and path."""
 
-    def __init__(self, session, parent: QObject | None = None):
+    def __init__(self, session: SessionAPI, parent: QObject | None = None):
         super().__init__(parent)
         self.session = session
         self._flat: FlatIndex | None = None
@@ -959,7 +751,7 @@ class FilterResultsModel(QAbstractTableModel):
             if role == _DECORATION:
                 return category_icon("reference" if isinstance(node, Ref) else node.category)
         elif role == _DISPLAY:
-            return "/".join(self._flat.path(i))
+            return format_path(self._flat.path(i))
         if role == PATH_ROLE:
-            return "/".join(self._flat.path(i))
+            return format_path(self._flat.path(i))
         return None

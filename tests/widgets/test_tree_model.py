@@ -13,6 +13,7 @@ from PySide6.QtCore import QModelIndex, QPersistentModelIndex, Qt  # noqa: E402
 from threedmf.editor.session import Session  # noqa: E402
 from threedmf.io import read_bytes  # noqa: E402
 from threedmf.io.files import read  # noqa: E402
+from threedmf.model import rules  # noqa: E402
 from threedmf.model.catalogue_data import CATALOGUE  # noqa: E402
 from threedmf.model.commands import Delete, Insert, Move, SetField  # noqa: E402
 from threedmf.model.compare import first_difference  # noqa: E402
@@ -131,11 +132,15 @@ def test_insert_delete_and_set_field_update_only_their_rows(qtbot):
 
 
 def drop(model, paths, parent_path, row=-1):
+    """Drag ``paths`` onto ``parent_path`` as Qt does: ask canDropMimeData, then drop (also when refused,
+    which a view never does, so dropMimeData's own refusal is tested too)."""
     data = model.mimeData([model.index_of(p) for p in paths])
     assert data.hasFormat(MIME_TYPE)
     parent = model.index_of(parent_path) if parent_path else QModelIndex()
-    assert model.canDropMimeData(data, Qt.DropAction.MoveAction, row, 0, parent)
-    return model.dropMimeData(data, Qt.DropAction.MoveAction, row, 0, parent)
+    allowed = model.canDropMimeData(data, Qt.DropAction.MoveAction, row, 0, parent)
+    done = model.dropMimeData(data, Qt.DropAction.MoveAction, row, 0, parent)
+    assert allowed == done, "the view offers exactly the drops that then happen"
+    return done
 
 
 def test_drop_onto_a_group_moves_into_its_members_and_undo_restores(qtbot):
@@ -191,7 +196,12 @@ def test_illegal_drops_are_refused_with_a_message(qtbot):
     session.refused.connect(refused.append)
     before = session.undo_stack.count()
     assert not drop(model, [("1",)], ("0", "m0", "c0"))  # a Triangle into an AttributeSet's children
-    assert refused and "cannot be a child of a AttributeSet" in refused[-1]
+    reason = rules.refusal(session.doc, ("0", "m0", "c0"), "children", session.doc.node_at("1"))
+    assert reason and refused and reason in refused[-1]  # the rule book's own reason, in the status bar
+    assert len(refused) == 2  # the hover and the drop; hovering the same place again says nothing new
+    model.canDropMimeData(model.mimeData([model.index_of(("1",))]), Qt.DropAction.MoveAction, -1, 0,
+                          model.index_of(("0", "m0", "c0")))
+    assert len(refused) == 2
     assert not drop(model, [("0",)], ("0", "m2"))  # a group into its own member
     assert "into itself" in refused[-1]
     assert session.undo_stack.count() == before
