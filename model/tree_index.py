@@ -9,6 +9,7 @@ for the matches someone looks at.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from itertools import repeat
 from operator import attrgetter
 
@@ -16,7 +17,8 @@ import numpy as np
 
 from .document import Document
 from .node import Node, Ref
-from .paths import CHILD_FMT, MEMBER_FMT, ROOT_FMT, Path
+from .paths import CHILD_FMT, MEMBER_FMT, ROOT_FMT, Path, format_path
+from .summary import describe
 
 
 def rows_of(node: Node | None) -> list[Node]:
@@ -34,6 +36,89 @@ def row_step(node: Node | None, row: int) -> str:
         return ROOT_FMT % row
     nc = len(node.children)
     return CHILD_FMT % row if row < nc else MEMBER_FMT % (row - nc)
+
+
+def node_text(node: Node, definition: Path | None = None) -> str:
+    """What a row shows: type, label, a short summary; a reference names its target and where it is defined."""
+    if isinstance(node, Ref):
+        t = node.target
+        if t is None:
+            return f"Reference → unresolved #{node.ref_id}"
+        where = f"defined at {format_path(definition)}" if definition else "not defined in this document"
+        return f"Reference → {t.type_name}{_label(t)} ({where})"
+    summary = describe(node)
+    return f"{node.type_name}{_label(node)}" + (f" — {summary}" if summary else "")
+
+
+def _label(node: Node) -> str:
+    return f" '{node.label}'" if node.label else ""
+
+
+@dataclass(frozen=True)
+class RowDiff:
+    """How a list of rows changed, as a view can announce it: one row moved, or one run removed and one inserted.
+
+    ``move`` is (old row, destination row as Qt counts it: before the move)
+    or None; otherwise ``removed`` (start, stop) of old rows go and then
+    ``inserted`` (start, stop) of new rows come.
+    """
+
+    move: tuple[int, int] | None
+    removed: tuple[int, int]
+    inserted: tuple[int, int]
+
+
+def row_diff(old: list, new: list) -> RowDiff:
+    """The smallest announcement turning rows ``old`` into ``new`` (compared by identity).
+
+    The common head and tail are kept; a single row moving within the
+    changed run is a move (its subtree stays expanded); a chunk window that
+    slid along its list removes and inserts only the few rows at its ends.
+    """
+    n_old, n_new = len(old), len(new)
+    lim = min(n_old, n_new)
+    p = 0
+    while p < lim and old[p] is new[p]:
+        p += 1
+    s = 0
+    while s < lim - p and old[n_old - 1 - s] is new[n_new - 1 - s]:
+        s += 1
+    old_mid, new_mid = old[p:n_old - s], new[p:n_new - s]
+    if n_old == n_new and len(old_mid) >= 2:
+        if old_mid[0] is new_mid[-1] and old_mid[1:] == new_mid[:-1]:
+            return RowDiff((p, n_old - s), (p, p), (p, p))  # row p went to the end of the changed run
+        if old_mid[-1] is new_mid[0] and old_mid[:-1] == new_mid[1:]:
+            return RowDiff((n_old - s - 1, p), (p, p), (p, p))
+    shifted = _shift(old, new) if len(old_mid) > 2 else None
+    if shifted is not None:
+        return RowDiff(None, *shifted)
+    return RowDiff(None, (p, n_old - s), (p, n_new - s))
+
+
+def _shift(old: list, new: list) -> tuple[tuple[int, int], tuple[int, int]] | None:
+    """(removed old rows, inserted new rows) when ``new`` is ``old`` slid along by a few rows, else None.
+
+    Inserting at the front of a long group shifts every chunk after it by
+    one object; this says "one row out at the end, one in at the start"
+    instead of replacing the whole chunk (which would lose its expanded rows).
+    """
+    n_old, n_new = len(old), len(new)
+    if not old or not new:
+        return None
+    try:
+        d = position(new, old[0])  # rows came in at the front
+    except ValueError:
+        d = -1
+    if 0 < d and n_new - d <= n_old and new[d:] == old[:n_new - d]:
+        return (n_new - d, n_old), (0, d)
+    try:
+        d = position(old, new[0])  # rows went out at the front
+    except ValueError:
+        d = -1
+    if 0 < d and n_old - d <= n_new and old[d:] == new[:n_old - d]:
+        return (0, d), (n_old - d, n_new)
+    return None
+
 
 
 def position(lst: list, node: Node) -> int:

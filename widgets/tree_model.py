@@ -42,8 +42,8 @@ from threedmf.model.commands import CommandError
 from threedmf.model.drop import drop_refusal, plan_drop
 from threedmf.model.node import Node, Ref
 from threedmf.model.paths import CHILD_FMT, MEMBER_FMT, ROOT_FMT, Path, format_path, order_key, parse_path, parse_step
-from threedmf.model.summary import describe
-from threedmf.model.tree_index import FlatIndex, find_definition, position, row_step, rows_of  # noqa: F401 - public here
+from threedmf.model.tree_index import (FlatIndex, find_definition, node_text, position, row_diff, row_step,  # noqa: F401
+                                       rows_of)
 
 from .icons import category_icon
 from .session_api import SessionAPI
@@ -57,22 +57,6 @@ _DISPLAY, _DECORATION, _TOOLTIP, _FOREGROUND, _CHECK = (
     Qt.ItemDataRole.DisplayRole, Qt.ItemDataRole.DecorationRole, Qt.ItemDataRole.ToolTipRole,
     Qt.ItemDataRole.ForegroundRole, Qt.ItemDataRole.CheckStateRole)
 _F = Qt.ItemFlag
-
-
-def node_text(node: Node, definition: Path | None = None) -> str:
-    """What a row shows: type, label, a short summary; a reference names its target and where it is defined."""
-    if isinstance(node, Ref):
-        t = node.target
-        if t is None:
-            return f"Reference → unresolved #{node.ref_id}"
-        where = f"defined at {format_path(definition)}" if definition else "not defined in this document"
-        return f"Reference → {t.type_name}{_label(t)} ({where})"
-    summary = describe(node)
-    return f"{node.type_name}{_label(node)}" + (f" — {summary}" if summary else "")
-
-
-def _label(node: Node) -> str:
-    return f" '{node.label}'" if node.label else ""
 
 
 class _Bucket:
@@ -602,33 +586,14 @@ class DocumentTreeModel(QAbstractItemModel):
         if e.parent is not None and not parent.isValid():
             e.dead = True
             return False
-        n_old, n_new = len(old), len(new)
-        lim = min(n_old, n_new)
-        p = 0
-        while p < lim and old[p] is new[p]:
-            p += 1
-        s = 0
-        while s < lim - p and old[n_old - 1 - s] is new[n_new - 1 - s]:
-            s += 1
-        old_mid, new_mid = old[p:n_old - s], new[p:n_new - s]
-        if n_old == n_new and len(old_mid) >= 2:
-            if old_mid[0] is new_mid[-1] and old_mid[1:] == new_mid[:-1]:
-                move = (p, n_old - s)  # row p went to the end of the changed run
-            elif old_mid[-1] is new_mid[0] and old_mid[:-1] == new_mid[1:]:
-                move = (n_old - s - 1, p)
-            else:
-                move = None
-            if move is not None:
-                self.beginMoveRows(parent, move[0], move[0], parent, move[1])
-                e.set_rows(new)
-                e.nc = new_nc
-                self.endMoveRows()
-                return True
-        shifted = _shift(old, new) if len(old_mid) > 2 else None
-        if shifted is not None:  # a chunk whose window slid along its list: a few rows at each end
-            (r0, r1), (i0, i1) = shifted
-        else:
-            (r0, r1), (i0, i1) = (p, n_old - s), (p, n_new - s)
+        diff = row_diff(old, new)
+        if diff.move is not None:
+            self.beginMoveRows(parent, diff.move[0], diff.move[0], parent, diff.move[1])
+            e.set_rows(new)
+            e.nc = new_nc
+            self.endMoveRows()
+            return True
+        (r0, r1), (i0, i1) = diff.removed, diff.inserted
         if r1 > r0:
             self.beginRemoveRows(parent, r0, r1 - 1)
             for node in old[r0:r1]:
@@ -646,31 +611,6 @@ class DocumentTreeModel(QAbstractItemModel):
         e.set_rows(new)
         e.nc = new_nc
         return True
-
-
-def _shift(old: list, new: list) -> tuple[tuple[int, int], tuple[int, int]] | None:
-    """(removed old rows, inserted new rows) when ``new`` is ``old`` slid along by a few rows, else None.
-
-    Inserting at the front of a long group shifts every chunk after it by
-    one object; this says "one row out at the end, one in at the start"
-    instead of replacing the whole chunk (which would lose its expanded rows).
-    """
-    n_old, n_new = len(old), len(new)
-    if not old or not new:
-        return None
-    try:
-        d = position(new, old[0])  # rows came in at the front
-    except ValueError:
-        d = -1
-    if 0 < d and n_new - d <= n_old and new[d:] == old[:n_new - d]:
-        return (n_new - d, n_old), (0, d)
-    try:
-        d = position(old, new[0])  # rows went out at the front
-    except ValueError:
-        d = -1
-    if 0 < d and n_old - d <= n_new and old[d:] == new[:n_old - d]:
-        return (0, d), (n_old - d, n_new)
-    return None
 
 
 def _alive(e: _Entry | None) -> bool:

@@ -48,3 +48,53 @@ def test_definition_of_a_referenced_object_is_found_by_identity():
     twin = new("Box")
     lst = [twin, ref.target]
     assert position(lst, ref.target) == 1  # an equal node before it is not it
+
+
+def _apply(old, diff, new):
+    """Replay a RowDiff on ``old`` as a view would and return the rows it then believes."""
+    rows = list(old)
+    if diff.move is not None:
+        src, dst = diff.move
+        node = rows.pop(src)
+        rows.insert(dst - 1 if dst > src else dst, node)
+        return rows
+    (r0, r1), (i0, i1) = diff.removed, diff.inserted
+    del rows[r0:r1]
+    rows[i0:i0] = new[i0:i1]
+    return rows
+
+
+def test_row_diff_announces_moves_runs_and_slid_windows():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from threedmf.model.tree_index import row_diff
+
+    items = [new("Box") for _ in range(8)]
+    moved = items[:2] + items[3:6] + [items[2]] + items[6:]
+    assert row_diff(items, moved).move == (2, 6)  # one row to later: Qt's destination counts before the move
+    back = items[:2] + [items[5]] + items[2:5] + items[6:]
+    assert row_diff(items, back).move == (5, 2)
+    slid = [new("Cone")] + items[:-1]  # a chunk window after an insert in front of it
+    diff = row_diff(items, slid)
+    assert diff.move is None and diff.removed == (7, 8) and diff.inserted == (0, 1)
+
+    @given(st.lists(st.integers(0, 9), max_size=8), st.lists(st.integers(0, 9), max_size=8))
+    @settings(max_examples=80, deadline=None)
+    def replay(a, b):
+        pool = [new("Box") for _ in range(10)]
+        old = [pool[i] for i in dict.fromkeys(a)]
+        new_rows = [pool[i] for i in dict.fromkeys(b)]
+        result = _apply(old, row_diff(old, new_rows), new_rows)
+        assert len(result) == len(new_rows) and all(x is y for x, y in zip(result, new_rows))
+
+    replay()
+
+
+def test_row_text_names_a_references_definition():
+    from threedmf.model.tree_index import node_text
+
+    d = doc()
+    assert node_text(d.node_at("1/m1"), ("0",)) == "Reference → Box 'crate' (defined at 0)"
+    assert node_text(d.node_at("1/m1")) == "Reference → Box 'crate' (not defined in this document)"
+    assert node_text(d.roots[0]).startswith("Box 'crate'")

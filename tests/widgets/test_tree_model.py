@@ -195,15 +195,20 @@ def test_illegal_drops_are_refused_with_a_message(qtbot):
     refused = []
     session.refused.connect(refused.append)
     before = session.undo_stack.count()
+    for _ in range(2):  # hovering: the reason is shown once per place, not on every mouse move
+        assert not model.canDropMimeData(model.mimeData([model.index_of(("1",))]), Qt.DropAction.MoveAction, -1, 0,
+                                         model.index_of(("0", "m0", "c0")))
+    assert len(refused) == 1
     assert not drop(model, [("1",)], ("0", "m0", "c0"))  # a Triangle into an AttributeSet's children
     reason = rules.refusal(session.doc, ("0", "m0", "c0"), "children", session.doc.node_at("1"))
-    assert reason and refused and reason in refused[-1]  # the rule book's own reason, in the status bar
-    assert len(refused) == 2  # the hover and the drop; hovering the same place again says nothing new
-    model.canDropMimeData(model.mimeData([model.index_of(("1",))]), Qt.DropAction.MoveAction, -1, 0,
-                          model.index_of(("0", "m0", "c0")))
-    assert len(refused) == 2
+    assert reason and reason in refused[-1]  # the rule book's own reason, in the status bar
     assert not drop(model, [("0",)], ("0", "m2"))  # a group into its own member
     assert "into itself" in refused[-1]
+    lights = Session(Document(roots=[new("LightGroup", members=[new("PointLight")]), new("Box")]))
+    light_model = DocumentTreeModel(lights)
+    model_rows(light_model)
+    assert not drop(light_model, [("1",)], ("0",))  # the rule book: a LightGroup takes lights only
+    assert light_model.session.doc.roots[0].members[0].type_name == "PointLight" and len(lights.doc.roots) == 2
     assert session.undo_stack.count() == before
     assert first_difference(session.doc, read_bytes(SRC)) is None
     # mime data from another document is not accepted
