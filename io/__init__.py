@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from threedmf.model.findings import Finding, ThreeDMFError
 
+from .errors import WriteError
 from .files import ReadCancelled, read, read_bytes, write, write_bytes, encode, detect_encoding
 
-__all__ = ["ReadCancelled", "read", "read_bytes", "write", "write_bytes", "encode", "detect_encoding", "ThreeDMFError", "Finding"]
+__all__ = ["WriteError", "ReadCancelled", "read", "read_bytes", "write", "write_bytes", "encode", "detect_encoding", "ThreeDMFError", "Finding"]

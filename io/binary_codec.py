@@ -414,12 +414,18 @@ def encode_layout(layout: Layout, fields: dict[str, Any], bo: str, parent=None) 
             w = index_width(int(values[f.width_from[0]]))
             arr = np.asarray(value).reshape(-1, 3)
             _check_count(f, values, len(arr))
+            if w < 4 and arr.size and (int(arr.max()) >= 1 << (8 * w) or int(arr.min()) < 0):
+                raise EncodeError(f"{f.name}: index {int(arr.max())} does not fit the {w}-byte indices its count implies")
             out.append(as_bytes(arr, f"{bo}u{w}"))
         elif kind == "tmedges":
             pw = index_width(int(values[f.width_from[0]]))
             tw = index_width(int(values[f.width_from[1]]))
             arr = np.asarray(value, np.uint32).reshape(-1, 4)
             _check_count(f, values, len(arr))
+            for cols, w in ((arr[:, :2], pw), (arr[:, 2:], tw)):
+                real = cols[cols != 0xFFFFFFFF]
+                if w < 4 and real.size and int(real.max()) >= (1 << (8 * w)) - 1:
+                    raise EncodeError(f"{f.name}: index {int(real.max())} does not fit the {w}-byte indices its counts imply")
             rec = np.empty(len(arr), np.dtype([("p", f"{bo}u{pw}", 2), ("t", f"{bo}u{tw}", 2)]))
             rec["p"] = arr[:, :2] & ((1 << (8 * pw)) - 1) if pw < 4 else arr[:, :2]
             rec["t"] = arr[:, 2:] & ((1 << (8 * tw)) - 1) if tw < 4 else arr[:, 2:]

@@ -13,12 +13,13 @@ import numpy as np
 
 from threedmf.model.catalogue import code_to_tag, fourcc, signed32
 from threedmf.model.catalogue_data import CATALOGUE
-from threedmf.model.document import Document, TocInfo, child_path
+from threedmf.model.document import Document, TocInfo
 from threedmf.model.layouts import complete_fields
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
 from threedmf.model.node import Node, Ref, UnknownNode, make_node
 from threedmf.model.validate import validate
 
+from .groups import GroupSequence
 from .refs import link_references
 from .binary_codec import Context, Mismatch, decode_layout, fixed_size, record_dtype
 
@@ -35,10 +36,6 @@ C_TMSH = fourcc("tmsh")
 MAGIC = b"3DMF"
 MAGIC_LE = b"FMD3"
 MAX_DEPTH = 256
-
-
-def is_binary(data: bytes) -> bool:
-    return data[:4] in (MAGIC, MAGIC_LE)
 
 
 class BinaryReader:
@@ -145,10 +142,7 @@ class BinaryReader:
         """Objects in ``[pos, end)``, folding BeginGroup ... EndGroup into group nodes."""
         data = self.data
         hdr = self.hdr
-        out: list[Node] = []
-        lists = [out]
-        paths = [path]  # path of the group whose members lists[-1] holds (the sequence's own path at first)
-        groups: list[Node] = []
+        seq = GroupSequence(path, depth == 0, self.note)
         progress = self.progress if depth == 0 else None
         step = max(len(data) // 200, 1 << 16)  # report every half per cent of the file (or 64 KiB)
         reported = pos
@@ -161,7 +155,7 @@ class BinaryReader:
                 self.note(WARNING, f"type code 0 found: treated as the end of the objects; the {len(data) - pos} bytes from "
                                    "here on are kept as trailing data", pos)
                 self.stop_at = pos
-                return out, pos
+                break
             body = pos + 8
             obj_end = body + size
             if obj_end > end:
@@ -170,48 +164,33 @@ class BinaryReader:
                           pos, path)
                 if depth == 0:
                     self.stop_at = pos
-                    return out, pos
+                    break
                 node = UnknownNode(code=signed32(code), raw=bytes(data[body:end]), byteorder=self._order, loc=pos)
                 node.layout = "truncated"
-                lists[-1].append(node)
-                return out, end
-            here = child_path(paths[-1], len(lists[-1]), len(lists) > 1, depth == 0)
+                seq.add(node)
+                pos = end
+                break
             if code == C_ENDG:
-                if groups:
-                    groups.pop()
-                    lists.pop()
-                    paths.pop()
-                else:
-                    self.note(WARNING, "EndGroup without a matching BeginGroup (kept)", pos, here)
-                    lists[-1].append(Node(CATALOGUE["EndGroup"], {}, loc=pos))
+                here = seq.next_path()
+                seq.end(pos)
                 if size:
                     self.note(WARNING, f"EndGroup with {size} data bytes (ignored)", pos, here)
             elif code == C_TOC and depth == 0 and pos in self.toc_offsets:
-                if self.toc_index is None and len(lists) == 1:
-                    self.toc_index = len(out)  # regenerated on save, at the same place
+                if self.toc_index is None and not seq.open_groups:
+                    self.toc_index = len(seq.roots)  # regenerated on save, at the same place
             elif code == C_BGNG:
-                group = self._read_begin_group(pos, body, obj_end, depth, here)
-                lists[-1].append(group)
-                if group.members is not None:
-                    groups.append(group)
-                    lists.append(group.members)
-                    paths.append(here)
+                seq.begin(self._read_begin_group(pos, body, obj_end, depth, seq.next_path()), pos)
             else:
                 run = self._run_layout(code, size)
                 if run is not None:
                     nodes = self._read_run(run, code, size, pos, end)
                     if nodes:
-                        lists[-1].extend(nodes)
+                        seq.extend(nodes)
                         pos += len(nodes) * (8 + size)
                         continue
-                lists[-1].append(self._read_object(code, pos, body, obj_end, depth, here))
+                seq.add(self._read_object(code, pos, body, obj_end, depth, seq.next_path()))
             pos = obj_end
-        if groups:
-            for g in groups:
-                g.closed = False
-            self.note(WARNING, f"{len(groups)} group(s) not closed by EndGroup before the end of the "
-                               f"{'file' if depth == 0 else 'container'}", pos, path)
-        return out, pos
+        return seq.finish(), pos
 
     # -- runs of identical fixed-size objects ------------------------------------
     def _run_layout(self, code: int, size: int):
@@ -408,7 +387,14 @@ class BinaryReader:
             self.note(WARNING, "malformed UnknownBinary object kept verbatim", pos, path)
             return UnknownNode(code=C_UKBN, raw=bytes(self.data[body:end]), byteorder=self._order, loc=pos)
         code = values["objectType"]
-        node = UnknownNode(code=code, name=self.types.get(code), raw=values["objectData"].tobytes(),
+        raw = values["objectData"].tobytes()
+        if code == signed32(C_UKTX):
+            spelled = _unknown_text_spelling(raw)
+            if spelled is not None:  # an unknown text object whose name or contents hold a NUL (see the writer)
+                node = UnknownNode(name=spelled[0], text=spelled[1], loc=pos)
+                node.layout = "carrier"
+                return node
+        node = UnknownNode(code=code, name=self.types.get(code), raw=raw,
                            byteorder="little" if values["byteOrder"] == 1 else "big", loc=pos)
         node.layout = "carrier"
         return node
@@ -431,6 +417,14 @@ class BinaryReader:
             target = self.by_offset.get(offset)
             entries[ref_id] = target if target is not None else f"points at offset {offset}, where no object starts"
         link_references(entries, self.refs, self.note)
+
+
+def _unknown_text_spelling(raw: bytes) -> tuple[str, str] | None:
+    """(name, contents) of an unknown text object carried as its text spelling ``name (contents)``, or None."""
+    open_at = raw.find(b" (")
+    if open_at < 0 or not raw.endswith(b")") or b"(" in raw[:open_at]:
+        return None
+    return raw[:open_at].decode("latin-1"), raw[open_at + 2:-1].decode("latin-1")
 
 
 def read_binary(data: bytes, progress=None) -> Document:

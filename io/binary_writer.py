@@ -13,22 +13,19 @@ from typing import Iterable
 
 import numpy as np
 
-from threedmf.model.catalogue import fourcc
-from threedmf.model.catalogue_data import CUSTOM_CODES
+from threedmf.model.catalogue import fourcc, signed32
+from threedmf.model.catalogue_data import CATALOGUE, CUSTOM_CODES
 from threedmf.model.document import Document
 from threedmf.model.findings import WARNING, Finding
 from threedmf.model.layouts import choose_layout
 from threedmf.model.node import Node, Ref, UnknownNode
 
-from .binary_codec import EncodeError, encode_layout, fixed_size, pad4, record_dtype
+from .errors import WriteError
+from .binary_codec import Context, EncodeError, Mismatch, decode_layout, encode_layout, fixed_size, pad4, record_dtype
 from .refs import RefPlan, plan_references
 
 
 RUN_MIN = 16  # objects in a row before the run encoder is worth its set-up
-
-
-class WriteError(ValueError):
-    """The document holds something that cannot be written; says which object."""
 
 
 class BinaryWriter:
@@ -69,8 +66,20 @@ class BinaryWriter:
             if toc_at is not None:
                 self._write_toc(header)
         if doc.trailing:
-            self.emit(doc.trailing)
+            self.emit(self._trailing(doc))
         return self.chunks
+
+    def _trailing(self, doc: Document) -> bytes:
+        """The bytes after the last object, with their object header in this file's byte order.
+
+        The reader stopped there because the header it found (type 0, or a size past the end of
+        the file) ends the objects; a byte-order change converts that header like every other,
+        so the junk is not read as objects in the other byte order.
+        """
+        data = doc.trailing
+        if len(data) < 8 or doc.byteorder == self.byteorder or doc.encoding != "binary":
+            return data
+        return data[3::-1] + data[7:3:-1] + data[8:]
 
     # -- custom types --------------------------------------------------------------
     def _declare_custom_types(self) -> None:
@@ -262,22 +271,74 @@ class BinaryWriter:
         return self._last_trimesh if node.type.name == "AttributeArray" else None
 
     def _write_unknown(self, node: UnknownNode) -> None:
+        """A verbatim object, written so that it reads back as the same verbatim object.
+
+        Its own code and bytes are written as they were only when a reader would again keep them
+        verbatim: a code no catalogue entry decodes, in the byte order it was read in.  A damaged
+        object of a known type (kept because its bytes fit none of its layouts, or because it was
+        truncated), a structural code (container, group, reference, type 0...) or bytes of the
+        other byte order go into an UnknownBinary carrier, whose exact size and byte-order flag
+        keep a save from turning them into a real object.
+        """
         if node.raw is not None:
             code = node.code if node.code is not None else 0
             if node.name and code < 0 and node.name in self.custom_codes:
                 code = self.custom_codes[node.name]
-            if node.layout == "carrier" or (node.byteorder not in (None, self.byteorder)):
+            if self._verbatim_ok(node, code):
+                self._emit_simple(code & 0xFFFFFFFF, node.raw)
+            else:
                 data = node.raw
-                body = struct.pack(self.bo + "iII", code, len(data), 0 if node.byteorder == "big" else 1) + data + \
+                body = struct.pack(self.bo + "iII", code, len(data), 0 if node.byteorder != "little" else 1) + data + \
                     b"\0" * (pad4(len(data)) - len(data))
                 self._emit_simple(fourcc("ukbn"), body)
-            else:
-                self._emit_simple(code & 0xFFFFFFFF, node.raw)
             return
-        name = (node.name or "").encode("latin-1") + b"\0"
-        text = (node.text or "").encode("latin-1") + b"\0"
+        name = (node.name or "").encode("latin-1")
+        text = (node.text or "").encode("latin-1")
+        if b"\0" in name or b"\0" in text:
+            # a C string cannot hold a NUL: carry the object's text spelling, exact length, in an UnknownBinary
+            data = name + b" (" + text + b")"
+            body = struct.pack(self.bo + "iII", signed32(fourcc("uktx")), len(data), 0 if self.byteorder == "big" else 1) + \
+                data + b"\0" * (pad4(len(data)) - len(data))
+            self._emit_simple(fourcc("ukbn"), body)
+            return
+        name += b"\0"
+        text += b"\0"
         body = name + b"\0" * (pad4(len(name)) - len(name)) + text + b"\0" * (pad4(len(text)) - len(text))
         self._emit_simple(fourcc("uktx"), body)
+
+    def _verbatim_ok(self, node: UnknownNode, code: int) -> bool:
+        """Whether ``code`` plus ``node.raw`` re-reads as this same verbatim object (else it needs a carrier)."""
+        if node.layout == "carrier" or node.byteorder not in (None, self.byteorder) or code == 0:
+            return False
+        if code < 0:
+            # a custom code: verbatim again when it is undeclared, or declared for this node's own name
+            owner = next((n for n, c in self.custom_codes.items() if c == code), None)
+            if owner != node.name and not (owner is None and not node.name):
+                return False
+            t = CATALOGUE.lookup_name(owner) if owner else None
+        else:
+            t = CATALOGUE.by_code.get(code)
+        if t is None:
+            return True
+        raw = node.raw
+        if t.structural:
+            if t.name == "Container":
+                return not raw  # an empty container is kept as it was; contents would be read as objects
+            if t.name == "Reference":
+                return len(raw) != 4
+            if t.name not in ("Type", "UnknownBinary", "UnknownText"):
+                return False  # BeginGroup, EndGroup, TableOfContents: always read as structure
+        parent = self._last_trimesh if t.name == "AttributeArray" else None
+        if t.name == "AttributeArray" and parent is None:
+            return True  # no TriMesh before it: the reader cannot size it, so keeps it verbatim again
+        ctx = Context(parent) if parent is not None else None
+        for layout in t.layouts:
+            try:
+                decode_layout(layout, raw, 0, len(raw), self.bo, ctx)
+            except (Mismatch, struct.error, ValueError, OverflowError, KeyError):
+                continue
+            return False  # these bytes now decode (a truncated object whose size the save made exact, say)
+        return True
 
     # -- table of contents ------------------------------------------------------------
     def _write_toc(self, header: bytearray) -> None:

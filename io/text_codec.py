@@ -66,6 +66,12 @@ def _decode_field(f: Field, values: Values, out: dict, parent) -> Any:
                 if width < 4:
                     part = arr[:, cols]
                     part[part == (1 << (8 * width)) - 1] = 0xFFFFFFFF
+                    if part.size and int(part[part != 0xFFFFFFFF].max(initial=0)) >= 1 << (8 * width):
+                        raise Mismatch  # wider than the binary index: not representable, so kept verbatim
+        else:
+            width = index_width(int(out[f.width_from[0]]))
+            if width < 4 and arr.size and int(arr.max()) >= 1 << (8 * width):
+                raise Mismatch  # an index wider than its binary field (sized by the count) would be cut on save
         return arr
     if f.is_array:
         n = f.count_of(out)

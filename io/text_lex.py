@@ -30,16 +30,7 @@ WORD_RE = re.compile(r"[^\s,]+")
 _SEPARATORS = frozenset(b" \t\r\n\f\v,")
 SMALL_SPAN = 512
 
-try:  # vectorised number parser (io/numtext.py)
-    from .numtext import NumberSyntaxError, parse_numbers as _parse_numbers
-except ImportError:  # pragma: no cover - only while numtext is absent
-    _parse_numbers = None
-
-    class NumberSyntaxError(ValueError):
-        def __init__(self, message: str, offset: int = 0, token: str = ""):
-            super().__init__(message)
-            self.offset = offset
-            self.token = token
+from .numtext import NumberSyntaxError, parse_numbers as _parse_numbers  # vectorised number parser
 
 
 class Tok(str):
@@ -66,7 +57,7 @@ class BadNumber(Exception):
 
 def parse_number_span(data: bytes, start: int, end: int) -> np.ndarray:
     """All numbers in ``data[start:end]`` (separators: whitespace and commas) as float64."""
-    if end - start < SMALL_SPAN or _parse_numbers is None:
+    if end - start < SMALL_SPAN:
         text = data[start:end].decode("latin-1")
         out = []
         for m in re.finditer(r"[^\s,]+", text):

@@ -10,13 +10,14 @@ leaves the rest of the file readable is a finding with line:column.
 from __future__ import annotations
 
 from threedmf.model.catalogue_data import CATALOGUE
-from threedmf.model.document import Document, TocInfo, child_path
+from threedmf.model.document import Document, TocInfo
 from threedmf.model.layouts import complete_fields
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
 from threedmf.model.node import Node, Ref, UnknownNode
 from threedmf.model.validate import validate
 from threedmf.model.primitives import ENUM_LOOKUP
 
+from .groups import GroupSequence
 from .refs import link_references
 from .text_codec import decode_layout_text
 from .text_lex import LEAF_STOP_RE, NAME_CHUNK_RE, SKIP_RE, BadNumber, LineMap, Mismatch, Tok, Values, token_number
@@ -153,6 +154,9 @@ class TextReader:
             toc = values.next() if not values.at_end() else None
         except (Mismatch, BadNumber, ValueError, OverflowError):  # junk, nan or inf where a number belongs
             raise self.fail("malformed 3DMetafile header", head_pos) from None
+        if not (0 <= major <= 0xFFFF and 0 <= minor <= 0xFFFF and 0 <= flags <= 0xFFFFFFFF):
+            # the binary header holds Uns16 versions and Uns32 flags: a larger number is damage, not a version
+            raise self.fail(f"malformed 3DMetafile header (version {major}.{minor}, flags {flags} out of range)", head_pos)
         doc.version = (major, minor)
         doc.flags = flags
         if isinstance(toc, Tok) and toc.endswith(">"):
@@ -176,10 +180,7 @@ class TextReader:
         container lacks its ``)`` (a real Quesa sample does this), so the
         container is closed there and the EndGroup left for the group.
         """
-        out: list[Node] = []
-        lists = [out]
-        paths = [path]  # path of the group whose members lists[-1] holds (the sequence's own path at first)
-        groups: list[tuple[Node, int]] = []
+        seq = GroupSequence(path, top, self.note)
         progress = self.progress if top else None
         step = max(self.n // 200, 1 << 16)  # report every half per cent of the file (or 64 KiB)
         reported = self.pos
@@ -210,40 +211,27 @@ class TextReader:
                 break
             label, name, start = head
             key = name.lower()
-            here = child_path(paths[-1], len(lists[-1]), len(lists) > 1, top)
-            if key == "endgroup" and not groups and not top and outer_open:
+            if key == "endgroup" and not seq.open_groups and not top and outer_open:
                 self.note(ERROR, "Container not closed before EndGroup (missing ')'; closed here)", start, path)
                 self.pos = start
                 break
             if key == "endgroup":
-                end = self.leaf_end(self.pos)
-                self.pos = end + 1
-                if groups:
-                    groups.pop()
-                    lists.pop()
-                    paths.pop()
-                else:
-                    self.note(WARNING, "EndGroup without a matching BeginGroup (kept)", start, here)
-                    lists[-1].append(Node(CATALOGUE["EndGroup"], {}, loc=start))
+                self.pos = self.leaf_end(self.pos) + 1
+                seq.end(start)
                 continue
+            here = seq.next_path()
             if key == "tableofcontents":
-                self.read_toc(label, start, here, top, len(out))
+                self.read_toc(label, start, here, top, len(seq.roots))
                 continue
             if key == "begingroup":
-                group = self.read_begin_group(start, here, outer_open + len(groups))
+                group = self.read_begin_group(start, here, outer_open + seq.open_groups)
                 self._label(group, label, start)
-                lists[-1].append(group)
-                groups.append((group, start))
-                lists.append(group.members)
-                paths.append(here)
+                seq.begin(group, start)
                 continue
-            node = self.read_object(name, key, start, here, outer_open + len(groups))
+            node = self.read_object(name, key, start, here, outer_open + seq.open_groups)
             self._label(node, label, start)
-            lists[-1].append(node)
-        for g, at in groups:
-            g.closed = False
-            self.note(WARNING, f"group not closed by EndGroup before the end of the {'file' if top else 'container'}", at, path)
-        return out
+            seq.add(node)
+        return seq.finish()
 
     def _skip_to_close(self, at: int) -> int:
         """Just past the ``)`` closing the scope at ``at``, or the end of the file."""
@@ -272,7 +260,7 @@ class TextReader:
                     raise Mismatch
             except (Mismatch, BadNumber, ValueError, OverflowError):
                 self.note(WARNING, "malformed Reference (kept verbatim)", start, path)
-                return UnknownNode(name=name, text=self.text[start:end], loc=start)
+                return UnknownNode(name=name, text=self.text[body:end], loc=start)
             ref = Ref(None, ref_id, loc=start)
             self.refs.append(ref)
             return ref
@@ -281,7 +269,10 @@ class TextReader:
         t = CATALOGUE.lookup_name(name)
         body = self.pos
         if t is None or t.structural:
-            end = self._skip_to_close(body) - 1
+            found = self._matching_close(body)
+            if found is None:  # as for a known leaf: nothing tells where the object would have ended
+                raise self.fail("end of file inside an object (missing ')')", start)
+            end = found
             self.pos = end + 1
             self.note(INFO, f"unknown object type {name!r} kept verbatim", start, path)
             return UnknownNode(name=name, text=self.text[body:end], loc=start)

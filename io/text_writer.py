@@ -17,16 +17,15 @@ from threedmf.model.node import Node, Ref, UnknownNode
 from threedmf.model.primitives import PRIMITIVES, flag_keywords
 
 from .binary_codec import attribute_array_shape, Mismatch as BinaryMismatch
-from .binary_writer import WriteError
+from .errors import WriteError
 from .refs import plan_references
 from .text_codec import format_float, format_scalar
 
-try:
-    from .numtext import format_numbers as _format_numbers
-except ImportError:  # pragma: no cover - only while numtext is absent
-    _format_numbers = None
+from .numtext import format_numbers as _format_numbers
 
 LINE_LIMIT = 72
+_NAN32 = np.uint32(0x7FC00000)  # the float32 bits the text reader makes of "nan"
+_NAN64 = np.uint64(0x7FF8000000000000)
 VECTOR_MIN = 256  # below this many numbers, per-number Python formatting is cheaper than a numpy pass
 
 
@@ -44,7 +43,7 @@ def format_block(arr: np.ndarray, kind: str, per_line: int, indent: str):
     flat = np.asarray(arr).reshape(-1)
     if flat.size == 0:
         return ""
-    big = flat.size >= VECTOR_MIN and _format_numbers is not None
+    big = flat.size >= VECTOR_MIN
     if kind[0] == "f":
         if kind == "f4" and big:
             return _format_numbers(flat.astype(np.float32), "f32", per_line, indent, "\n", as_bytes=True)
@@ -163,6 +162,7 @@ class TextWriter:
                 raise WriteError(f"{'/'.join(path)}: {t.name} values fit none of its layouts")
             self.out.append(f"{ind}{t.name} ( )\n")
             return
+        self._check_nans(node, layout, path)
         try:
             pieces = self.format_fields(node, layout, ind + "\t")
         except (KeyError, ValueError, TypeError) as exc:
@@ -187,6 +187,33 @@ class TextWriter:
         if line:
             self.out.append(ind + "\t" + " ".join(line) + "\n")
         self.out.append(f"{ind})\n")
+
+    def _check_nans(self, node: Node, layout, path: tuple) -> None:
+        """Report float fields holding a NaN that text cannot spell (a payload, or a sign): text has only ``nan``."""
+        for f in layout.fields:
+            kind = f.primitive.scalar
+            if kind not in ("f4", "f8", "attrvalues"):
+                continue
+            value = node.fields.get(f.name)
+            if value is None:
+                continue
+            if not isinstance(value, np.ndarray):
+                items = value if isinstance(value, tuple) else (value,)
+                if all(x == x for x in items if isinstance(x, float)):
+                    continue  # the common case costs one comparison per number
+                value = np.asarray(items)
+            if value.dtype.kind != "f" or value.size == 0:
+                continue
+            nans = np.isnan(value)
+            if not nans.any():
+                continue
+            if kind != "f8":
+                odd = value.astype(np.float32)[nans].view(np.uint32) != _NAN32
+            else:
+                odd = value.astype(np.float64)[nans].view(np.uint64) != _NAN64
+            if odd.any():
+                self.findings.append(Finding(WARNING, f"{'/'.join(path)}: {node.type_name}.{f.name} holds a NaN payload or "
+                                                      "sign that text cannot spell; written as nan", "/".join(path)))
 
     def format_fields(self, node: Node, layout, ind: str) -> list[str]:
         """Inline tokens (no newline) and pre-formatted blocks (ending in a newline)."""

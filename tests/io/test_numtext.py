@@ -7,27 +7,17 @@ digits that ``repr(np.float32(x))`` picks, and for integers ``str``.
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import re
-import sys
 from decimal import Decimal
 from fractions import Fraction
-from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-try:
-    from threedmf.io import numtext
-except ImportError:  # running from a plain checkout: load the file itself
-    _path = Path(__file__).resolve().parents[2] / "io" / "numtext.py"
-    _spec = importlib.util.spec_from_file_location("threedmf_numtext", _path)
-    numtext = importlib.util.module_from_spec(_spec)
-    sys.modules[_spec.name] = numtext
-    _spec.loader.exec_module(numtext)
+from threedmf.io import numtext
 
 parse_numbers = numtext.parse_numbers
 format_numbers = numtext.format_numbers
