@@ -40,7 +40,7 @@ class Selection:
         self._listeners: list[Listener] = []
         self._part_listeners: list[Callable[[PartRef | None], None]] = []
         self._depth = 0  # open batch() blocks
-        self._before: tuple[list[Path], PartRef | None] | None = None  # state when the outer batch opened
+        self._before: tuple[list[Path], tuple[PartRef, ...]] | None = None  # state when the outer batch opened
 
     # -- reading ---------------------------------------------------------------------
     @property
@@ -126,27 +126,27 @@ class Selection:
 
     @contextmanager
     def batch(self) -> Iterator[Selection]:
-        """Report every change made in the block as one (added, removed) diff and one part change at its end.
+        """Report every change made in the block as one (added, removed) diff and one parts change at its end.
 
         Blocks nest; only the outermost reports.  Nothing is reported when the
         block ends where it began.
         """
         if self._depth == 0:
-            self._before = (list(self._paths), self.part)
+            self._before = (list(self._paths), self._parts)
         self._depth += 1
         try:
             yield self
         finally:
             self._depth -= 1
             if self._depth == 0:
-                old, old_part = self._before
+                old, old_parts = self._before
                 self._before = None
                 old_set, new_set = set(old), set(self._paths)
                 added = tuple(p for p in self._paths if p not in old_set)
                 removed = tuple(p for p in old if p not in new_set)
                 if added or removed:
                     self._emit(added, removed)
-                if self.part != old_part:
+                if self._parts != old_parts:
                     self._emit_part()
 
     def click(self, path: Path | None, part: PartRef | None = None, toggle: bool = False, extend: bool = False) -> None:

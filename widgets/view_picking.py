@@ -132,30 +132,12 @@ class PickController(QObject):
         hits = self.pick(x, y)
         self.last_hits = hits
         self.hits_changed.emit(hits, f"{int(x)}, {int(y)}")
-        selection = self.session.selection
-        if not hits:
-            if not modifiers & (Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.ShiftModifier):
-                self.session.select([])
-            return hits
-        hit = hits[0]
-        part = part_of(hit)
-        if part is not None and modifiers & (Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.ShiftModifier):
-            # a part: Ctrl toggles it among the selected parts, Shift adds it
-            parts = list(selection.parts)
-            if part in parts and modifiers & Qt.KeyboardModifier.ControlModifier:
-                parts.remove(part)
-            elif part not in parts:
-                parts.append(part)
-            paths = [*selection.paths, hit.path] if parts and hit.path not in selection else list(selection.paths)
-            selection.set(paths)
-            selection.set_parts(parts)
-        elif modifiers & Qt.KeyboardModifier.ControlModifier:
-            paths = [p for p in selection.paths if p != hit.path] if hit.path in selection else [*selection.paths, hit.path]
-            self.session.select(paths)
-        elif modifiers & Qt.KeyboardModifier.ShiftModifier:
-            self.session.select([*selection.paths, hit.path])
-        else:
-            self.session.select([hit.path], part)
+        ctrl = bool(modifiers & Qt.KeyboardModifier.ControlModifier)
+        shift = bool(modifiers & Qt.KeyboardModifier.ShiftModifier)
+        hit = hits[0] if hits else None
+        # the model's click rules (model.selection.click_result), reported as one selection change
+        self.session.selection.click(None if hit is None else hit.path, None if hit is None else part_of(hit),
+                                     toggle=ctrl, extend=shift)
         return hits
 
     # -- box selection ------------------------------------------------------------------------
@@ -183,10 +165,7 @@ class PickController(QObject):
                 continue
             paths.append(item.path)
             parts.extend(PartRef(item.path, kind, int(i)) for i in found)
-        if modifiers & Qt.KeyboardModifier.ShiftModifier:
-            paths = [*self.session.selection.paths, *paths]
-        self.session.selection.set(paths)
-        self.session.selection.set_parts(parts)
+        self.session.selection.select_box(paths, parts, extend=bool(modifiers & Qt.KeyboardModifier.ShiftModifier))
 
     # -- overlays -------------------------------------------------------------------------------
     def _show_selected_parts(self, *_) -> None:

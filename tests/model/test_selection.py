@@ -98,3 +98,13 @@ def test_a_click_is_one_report():
     assert log == [((("1",),), (("0",),))] and parts == [face]
     sel.select_box([("2",)], [PartRef(("2",), "face", 1)], extend=True)
     assert sel.paths == (("1",), ("2",)) and len(log) == 2 and len(parts) == 2
+
+
+def test_adding_a_second_part_is_reported_although_the_first_stays():
+    sel = Selection()
+    a, b = PartRef(("0",), "face", 1), PartRef(("0",), "face", 2)
+    sel.click(("0",), a)
+    seen = []
+    sel.connect_part(seen.append)
+    sel.click(("0",), b, extend=True)  # the overlay must redraw both faces
+    assert sel.parts == (a, b) and seen == [a]
