@@ -4,6 +4,12 @@ Non-GUI commands import only the model and io layers (no Qt, no VTK), so they
 start fast and run on machines without a display.  Every failure is one line
 on stderr, never a traceback: exit 1 for unreadable or invalid input, 2 for
 usage problems.
+
+A file that reads but with error findings (a damaged object kept verbatim, an
+unclosed container, ...) is not silently accepted: ``info``, ``convert`` and
+``render`` print those findings on stderr and exit 1, and ``convert`` and
+``render`` then write nothing - a command that fails leaves no output behind.
+``--force`` writes anyway (the findings are still printed) and exits 0.
 """
 from __future__ import annotations
 
@@ -23,7 +29,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="3dmf", description="Inspect, validate and convert QuickDraw 3D Metafiles (3DMF).")
-    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    p.add_argument("--version", action=_VersionAction)
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
@@ -45,6 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     enc.add_argument("--text", dest="encoding", action="store_const", const="text")
     enc.add_argument("--binary", dest="encoding", action="store_const", const="binary")
     s.add_argument("--little-endian", action="store_true", help="binary only: write byte-swapped (FMD3) little-endian")
+    s.add_argument("--force", action="store_true", help="write even when IN reads with error findings (exit 0)")
 
     s = sub.add_parser("render", help="render a file to a PNG image (headless; no X server needed)")
     s.add_argument("file")
@@ -53,6 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--view", default="file", choices=["file", "iso", "front", "back", "left", "right", "top", "bottom"],
                    help="the file's camera (default; falls back to iso when it has none) or a standard view fitted to the scene")
     s.add_argument("--aa", action="store_true", help="8x multisampling (slower on CPU renderers)")
+    s.add_argument("--force", action="store_true", help="render even when FILE reads with error findings (exit 0)")
 
     s = sub.add_parser("pick", help="what is under a pixel of the image the file's camera shows, nearest first")
     s.add_argument("file")
@@ -98,13 +106,18 @@ def _non_negative(text: str) -> int:
     return value
 
 
-def _version() -> str:
-    try:
-        from importlib.metadata import version
+class _VersionAction(argparse.Action):
+    """``--version``: looked up only when asked (reading the package metadata costs every other run ~50 ms)."""
 
-        return version("threedmf-studio")
-    except Exception:  # not installed (running from a checkout)
-        return "0.1.0"
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0,
+                         help=help or "show the program's version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        import threedmf
+
+        print(f"{parser.prog} {threedmf.__version__}")
+        parser.exit(EXIT_OK)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -135,6 +148,31 @@ def _load(path: str):
         message = exc.message[len(path) + 2:] if exc.message.startswith(f"{path}: ") else exc.message
         print(f"3dmf: {path}{':' + where if where else ''}: error: {message}", file=sys.stderr)
         return None
+
+
+def _error_findings(doc) -> list:
+    from threedmf.model.findings import ERROR
+
+    return [f for f in doc.findings if f.severity == ERROR]
+
+
+def _report_errors(doc, path: str) -> int:
+    """Print the document's error findings on stderr (as ``validate`` formats them); return how many."""
+    errors = _error_findings(doc)
+    for f in errors:
+        print(f"3dmf: {f.format(path)}", file=sys.stderr)
+    return len(errors)
+
+
+def _refuse_damaged(doc, path: str, force: bool, what: str) -> int | None:
+    """Before writing output from ``doc``: None to go on, or the exit code when it reads with errors.
+
+    The error findings are printed either way; with ``force`` the command goes on (and exits 0)."""
+    errors = _report_errors(doc, path)
+    if not errors or force:
+        return None
+    print(f"3dmf: {path}: {errors} error finding(s): {what} not written (--force writes it anyway)", file=sys.stderr)
+    return EXIT_ERRORS
 
 
 def cmd_info(args) -> int:
@@ -170,13 +208,15 @@ def cmd_info(args) -> int:
     width = max((len(k) for k in counts), default=0)
     for name, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])):
         out.append(f"  {name:<{width}}  {n:>8,}")
-    errors = sum(1 for f in doc.findings if f.severity == "error")
+    errors = len(_error_findings(doc))
     warnings = sum(1 for f in doc.findings if f.severity == "warning")
-    out.append(f"findings:  {errors} error(s), {warnings} warning(s), {len(doc.findings) - errors - warnings} note(s)")
+    out.append(f"findings:  {errors} error(s){' (on stderr)' if errors else ''}, {warnings} warning(s), "
+               f"{len(doc.findings) - errors - warnings} note(s)")
     for f in doc.findings:
-        out.append("  " + f.format(args.file))
-    print("\n".join(out))
-    return EXIT_OK
+        if f.severity != "error":  # the errors go to stderr, once
+            out.append("  " + f.format(args.file))
+    print("\n".join(out), flush=True)
+    return EXIT_ERRORS if _report_errors(doc, args.file) else EXIT_OK
 
 
 def cmd_tree(args) -> int:
@@ -274,6 +314,9 @@ def cmd_convert(args) -> int:
     doc = _load(args.input)
     if doc is None:
         return EXIT_ERRORS
+    refused = _refuse_damaged(doc, args.input, args.force, str(dst))
+    if refused is not None:
+        return refused
     from threedmf.io import write
     from threedmf.io.binary_writer import WriteError
 
@@ -298,6 +341,9 @@ def cmd_render(args) -> int:
     doc = _load(args.file)
     if doc is None:
         return EXIT_ERRORS
+    refused = _refuse_damaged(doc, args.file, args.force, str(out))
+    if refused is not None:
+        return refused
     try:
         from threedmf.widgets.offscreen import render, write_png
     except ImportError as exc:

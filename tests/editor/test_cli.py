@@ -145,3 +145,86 @@ def test_convert_below_a_file_fails_cleanly(tmp_path: Path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     assert_clean_failure(run("convert", SAMPLE, blocker / "x.3dmf", "--binary"), 1)
+
+
+# -- files that read, but with error findings: honest exit codes, no output without --force ---------------------
+
+def _damaged_text(folder: Path) -> Path:
+    path = folder / "unclosed.3dmf"  # reads: the Box is kept, the open Container is an error finding
+    path.write_text("3DMetafile ( 1 6 Normal toc> )\nContainer ( Box ( ) \n")
+    return path
+
+
+def _damaged_binary(folder: Path) -> Path:
+    from threedmf.io import read_bytes, write_bytes
+
+    doc = read_bytes(b"3DMetafile ( 1 6 Normal toc> )\nBox ( 1 0 0 0 1 0 0 0 1 0 0 0 )\nBox ( 1 0 0 0 1 0 0 0 1 2 0 0 )\n")
+    path = folder / "truncated.3dmf"  # the second Box claims more bytes than the file has left
+    path.write_bytes(write_bytes(doc, encoding="binary")[:-10])
+    return path
+
+
+@pytest.fixture(params=["text", "binary"])
+def damaged(request, tmp_path: Path) -> Path:
+    path = (_damaged_text if request.param == "text" else _damaged_binary)(tmp_path)
+    errors = [f for f in read(path).findings if f.severity == "error"]
+    assert errors, "the input must read with an error finding"
+    return path
+
+
+def _error_lines(stderr: str, path: Path) -> list[str]:
+    return [line for line in stderr.splitlines() if line.startswith(f"3dmf: {path}:") and ": error: " in line]
+
+
+def test_info_of_a_file_with_error_findings_reports_them_on_stderr_and_exits_1(damaged: Path):
+    result = run("info", damaged)
+    assert result.returncode == 1, result.stderr
+    assert "findings:  1 error(s) (on stderr)" in result.stdout and "types:" in result.stdout  # the report is whole
+    assert len(_error_lines(result.stderr, damaged)) == 1, result.stderr
+    assert ": error: " not in result.stdout  # printed once, on stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_info_of_a_clean_file_says_nothing_on_stderr():
+    result = run("info", SAMPLE)
+    assert (result.returncode, result.stderr) == (0, "")
+
+
+def test_convert_refuses_a_file_with_error_findings_without_force(damaged: Path, tmp_path: Path):
+    out = tmp_path / "out.3dmf"
+    result = run("convert", damaged, out, "--text")
+    assert result.returncode == 1, result.stderr
+    assert _error_lines(result.stderr, damaged), result.stderr
+    assert "not written (--force writes it anyway)" in result.stderr
+    assert not out.exists()
+    out.write_bytes(b"precious")  # an existing OUT is left as it was
+    assert run("convert", damaged, out, "--binary").returncode == 1
+    assert out.read_bytes() == b"precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([damaged.name, "out.3dmf"]), "no temp files left"
+
+
+def test_convert_with_force_writes_and_exits_0_still_printing_the_findings(damaged: Path, tmp_path: Path):
+    out = tmp_path / "out.3dmf"
+    result = run("convert", damaged, out, "--text", "--force")
+    assert result.returncode == 0, result.stderr
+    assert _error_lines(result.stderr, damaged), "the findings are printed even when forced"
+    assert out.is_file() and read(out).roots, "the forced output is a readable file with the objects that read"
+
+
+def test_render_of_a_file_with_error_findings(damaged: Path, tmp_path: Path):
+    pytest.importorskip("vtk")
+    pytest.importorskip("pyvista")
+    png = tmp_path / "out.png"
+    refused = run("render", damaged, "-o", png, "--size", "64x48")
+    assert refused.returncode == 1, refused.stderr
+    assert _error_lines(refused.stderr, damaged) and not png.exists()
+    forced = run("render", damaged, "-o", png, "--size", "64x48", "--force")
+    assert forced.returncode == 0, forced.stderr
+    assert _error_lines(forced.stderr, damaged) and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_version_option_prints_the_installed_version():
+    from importlib.metadata import version
+
+    result = run("--version")
+    assert (result.returncode, result.stdout.strip()) == (0, f"3dmf {version('threedmf-studio')}")
