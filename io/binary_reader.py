@@ -17,6 +17,7 @@ from threedmf.model.document import Document, TocInfo
 from threedmf.model.layouts import complete_fields
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
 from threedmf.model.node import Node, Ref, UnknownNode, make_node
+from threedmf.model.paths import format_path
 from threedmf.model.validate import validate
 
 from .groups import GroupSequence
@@ -60,7 +61,7 @@ class BinaryReader:
 
     # -- diagnostics -------------------------------------------------------
     def note(self, severity: str, message: str, offset: int | None, path: tuple = ()) -> None:
-        self.findings.append(Finding(severity, message, "/".join(path), Location(offset=offset)))
+        self.findings.append(Finding(severity, message, format_path(path), Location(offset=offset)))
 
     # -- entry point -------------------------------------------------------
     def read(self) -> Document:

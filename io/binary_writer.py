@@ -19,6 +19,7 @@ from threedmf.model.document import Document
 from threedmf.model.findings import WARNING, Finding
 from threedmf.model.layouts import choose_layout
 from threedmf.model.node import Node, Ref, UnknownNode
+from threedmf.model.paths import CHILD_FMT, MEMBER_FMT, ROOT_FMT, format_path
 
 from .errors import WriteError
 from .binary_codec import Context, EncodeError, Mismatch, decode_layout, encode_layout, fixed_size, pad4, record_dtype
@@ -149,7 +150,7 @@ class BinaryWriter:
             begin = self.pos
             self._write_plain(node, path)
             for i, child in enumerate(node.children):
-                self.write_node(child, path + (f"c{i}",))
+                self.write_node(child, path + (CHILD_FMT % i,))
             head[:] = self.hdr.pack(fourcc("cntr"), self.pos - begin)
         else:
             self._write_plain(node, path)
@@ -164,7 +165,7 @@ class BinaryWriter:
                 i += run
                 continue
             index = first + i
-            self.write_node(nodes[i], scope + ((f"m{index}",) if members else (str(index),)))
+            self.write_node(nodes[i], scope + ((MEMBER_FMT if members else ROOT_FMT) % index,))
             i += 1
 
     def _run_length(self, nodes: list[Node], i: int) -> int:
@@ -229,7 +230,7 @@ class BinaryWriter:
         begin = self.pos
         self._write_plain(group, path)
         for i, child in enumerate(group.children):
-            self.write_node(child, path + (f"c{i}",))
+            self.write_node(child, path + (CHILD_FMT % i,))
         head[:] = self.hdr.pack(fourcc("bgng"), self.pos - begin)
         self._write_sequence(group.members, path, True)
         if group.closed:
@@ -250,14 +251,14 @@ class BinaryWriter:
         layout = choose_layout(t, node.fields, node.layout)
         if layout is None:
             if t.layouts:
-                raise WriteError(f"{'/'.join(path)}: {t.name} values fit none of its layouts")
+                raise WriteError(f"{format_path(path)}: {t.name} values fit none of its layouts")
             self._emit_simple(self._code_of(node), b"")
             return
         parent = self._trimesh_for(node)
         try:
             parts = encode_layout(layout, node.fields, self.bo, parent)
         except EncodeError as exc:
-            raise WriteError(f"{'/'.join(path)}: {t.name}: {exc}") from None
+            raise WriteError(f"{format_path(path)}: {t.name}: {exc}") from None
         size = sum(len(p) for p in parts)
         self.emit(self.hdr.pack(self._code_of(node), size))
         for p in parts:

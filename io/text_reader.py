@@ -14,6 +14,7 @@ from threedmf.model.document import Document, TocInfo
 from threedmf.model.layouts import complete_fields
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
 from threedmf.model.node import Node, Ref, UnknownNode
+from threedmf.model.paths import format_path
 from threedmf.model.validate import validate
 from threedmf.model.primitives import ENUM_LOOKUP
 
@@ -54,7 +55,7 @@ class TextReader:
         return Location(offset=offset, line=line, column=col)
 
     def note(self, severity: str, message: str, offset: int, path: tuple = ()) -> None:
-        self.findings.append(Finding(severity, message, "/".join(path), self.loc(offset)))
+        self.findings.append(Finding(severity, message, format_path(path), self.loc(offset)))
 
     def fail(self, message: str, offset: int) -> ThreeDMFError:
         return ThreeDMFError(message, self.loc(offset))

@@ -12,11 +12,12 @@ import numpy as np
 from threedmf.model.catalogue import RAGGED, Field
 from threedmf.model.document import Document
 from threedmf.model.findings import WARNING, Finding
+from threedmf.model.attribute_arrays import UnsizedAttributeArray, attribute_array_shape
 from threedmf.model.layouts import choose_layout, derive_counts
 from threedmf.model.node import Node, Ref, UnknownNode
+from threedmf.model.paths import CHILD_FMT, MEMBER_FMT, format_path
 from threedmf.model.primitives import PRIMITIVES, flag_keywords
 
-from .binary_codec import attribute_array_shape, Mismatch as BinaryMismatch
 from .errors import WriteError
 from .refs import plan_references
 from .text_codec import format_float, format_scalar
@@ -134,10 +135,10 @@ class TextWriter:
             self.out.append(f"{ind}BeginGroup (\n")
             self.write_plain(node, depth + 1, path)
             for i, child in enumerate(node.children):
-                self.write_node(child, depth + 1, path + (f"c{i}",))
+                self.write_node(child, depth + 1, path + (CHILD_FMT % i,))
             self.out.append(f"{ind})\n")
             for i, member in enumerate(node.members):
-                self.write_node(member, depth + 1, path + (f"m{i}",))
+                self.write_node(member, depth + 1, path + (MEMBER_FMT % i,))
             if node.closed:
                 self.out.append(f"{ind}EndGroup ( )\n")
             return
@@ -145,7 +146,7 @@ class TextWriter:
             self.out.append(f"{ind}Container (\n")
             self.write_plain(node, depth + 1, path)
             for i, child in enumerate(node.children):
-                self.write_node(child, depth + 1, path + (f"c{i}",))
+                self.write_node(child, depth + 1, path + (CHILD_FMT % i,))
             self.out.append(f"{ind})\n")
             return
         self.write_plain(node, depth, path)
@@ -159,14 +160,14 @@ class TextWriter:
         layout = choose_layout(t, node.fields, node.layout)
         if layout is None:
             if t.layouts:
-                raise WriteError(f"{'/'.join(path)}: {t.name} values fit none of its layouts")
+                raise WriteError(f"{format_path(path)}: {t.name} values fit none of its layouts")
             self.out.append(f"{ind}{t.name} ( )\n")
             return
         self._check_nans(node, layout, path)
         try:
             pieces = self.format_fields(node, layout, ind + "\t")
         except (KeyError, ValueError, TypeError) as exc:
-            raise WriteError(f"{'/'.join(path)}: {t.name}: {exc}") from None
+            raise WriteError(f"{format_path(path)}: {t.name}: {exc}") from None
         if t.name == "TriMesh":
             self.last_trimesh = node
         inline = [p for p in pieces if not is_block(p)]
@@ -212,8 +213,8 @@ class TextWriter:
             else:
                 odd = value.astype(np.float64)[nans].view(np.uint64) != _NAN64
             if odd.any():
-                self.findings.append(Finding(WARNING, f"{'/'.join(path)}: {node.type_name}.{f.name} holds a NaN payload or "
-                                                      "sign that text cannot spell; written as nan", "/".join(path)))
+                self.findings.append(Finding(WARNING, f"{format_path(path)}: {node.type_name}.{f.name} holds a NaN payload or "
+                                                      "sign that text cannot spell; written as nan", format_path(path)))
 
     def format_fields(self, node: Node, layout, ind: str) -> list[str]:
         """Inline tokens (no newline) and pre-formatted blocks (ending in a newline)."""
@@ -293,7 +294,7 @@ class TextWriter:
     def format_attr_values(self, node: Node, values: dict, v, ind: str) -> str:
         try:
             n, comps, vkind = attribute_array_shape(values["attributeType"], values["positionOfArray"], self.last_trimesh)
-        except BinaryMismatch:
+        except UnsizedAttributeArray:
             raise ValueError("AttributeArray without a TriMesh before it") from None
         arr = np.asarray(v)
         if arr.size != n * comps:
