@@ -13,7 +13,7 @@ from typing import Any, Callable
 import numpy as np
 
 from threedmf.model.catalogue import RAGGED, Field, Layout
-from threedmf.model.catalogue_data import ATTRIBUTE_ARRAY_TYPES
+from threedmf.model.attribute_arrays import UnsizedAttributeArray, attribute_array_shape
 from threedmf.model.layouts import derive_counts
 from threedmf.model.primitives import PRIMITIVES
 from threedmf.model.values import Ragged
@@ -343,25 +343,14 @@ def split_records(words: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, in
     return counts, flat, i
 
 
-def attribute_array_shape(attr_type: int, position: int, parent) -> tuple[int, int, str]:
-    """(element count, components, dtype kind) of an AttributeArray under ``parent`` (a TriMesh)."""
-    if parent is None or parent.type is None or parent.type.name != "TriMesh":
-        raise Mismatch
-    count_field = {0: "numTriangles", 1: "numEdges", 2: "numPoints"}.get(position)
-    if count_field is None:
-        raise Mismatch
-    n = int(parent.fields[count_field])
-    info = ATTRIBUTE_ARRAY_TYPES.get(attr_type)
-    comps = 0 if info is None else info[1]
-    kind = "u4" if attr_type == 10 else "f4"
-    return n, comps, kind
-
-
 def _attr_values_decoder(f: Field, bo: str) -> Callable:
     name = f.name
 
     def dec_values(buf, pos, end, values, ctx):
-        n, comps, kind = attribute_array_shape(values["attributeType"], values["positionOfArray"], ctx.parent if ctx else None)
+        try:
+            n, comps, kind = attribute_array_shape(values["attributeType"], values["positionOfArray"], ctx.parent if ctx else None)
+        except UnsizedAttributeArray:
+            raise Mismatch from None
         count = n * comps
         nbytes = 4 * count
         if pos + nbytes > end:
@@ -436,7 +425,7 @@ def encode_layout(layout: Layout, fields: dict[str, Any], bo: str, parent=None) 
         elif kind == "attrvalues":
             try:
                 n, comps, vkind = attribute_array_shape(values["attributeType"], values["positionOfArray"], parent)
-            except Mismatch:
+            except UnsizedAttributeArray:
                 n, comps, vkind = (len(value), 1 if np.ndim(value) < 2 else np.shape(value)[1], "f4")
             arr = np.asarray(value)
             if arr.size != n * comps:

@@ -14,7 +14,9 @@ from threedmf.model.catalogue import RAGGED, Field, Layout
 from threedmf.model.primitives import ENUM_LOOKUP, ENUM_NAMES, FLAG_TABLES, PRIMITIVES, flag_keywords
 from threedmf.model.values import Ragged
 
-from .binary_codec import Mismatch as BinaryMismatch, attribute_array_shape, index_width, split_records
+from threedmf.model.attribute_arrays import UnsizedAttributeArray, attribute_array_shape
+
+from .binary_codec import index_width, split_records
 from .text_lex import Mismatch, Tok, Values, quote, token_number, unescape
 
 F32_OVERFLOW = float.fromhex("0x1.ffffffp+127")  # the smallest magnitude that rounds to infinity in float32
@@ -49,7 +51,7 @@ def _decode_field(f: Field, values: Values, out: dict, parent) -> Any:
     if kind == "attrvalues":
         try:
             n, comps, vkind = attribute_array_shape(out["attributeType"], out["positionOfArray"], parent)
-        except BinaryMismatch:
+        except UnsizedAttributeArray:
             raise Mismatch from None
         arr = _to_dtype(values.take_numbers(n * comps), vkind)
         if out.get("useArrayFlag"):
