@@ -16,6 +16,7 @@ from threedmf.io import ThreeDMFError, read_bytes, write_bytes
 from threedmf.model.commands import clone
 from threedmf.model.document import Document, Path
 from threedmf.model.node import Ref
+from threedmf.model.paths import order_key, outermost
 
 MIME_TYPE = "text/plain"
 
@@ -26,17 +27,10 @@ class NotThreeDMF(ValueError):
 
 def top_most(paths: Iterable[Path]) -> list[Path]:
     """The paths without those inside another selected path (copying a group copies its members already)."""
-    ordered = sorted({tuple(p) for p in paths}, key=len)
-    kept: list[Path] = []
-    for p in ordered:
-        if not any(p[:len(k)] == k for k in kept):
-            kept.append(p)
-    return sorted(kept, key=path_key)
+    return outermost(paths)
 
 
-def path_key(path: Path) -> tuple:
-    """Sort key giving document order for sibling paths ("m10" after "m9")."""
-    return tuple((0, int(s)) if s.isdigit() else (1, s[0], int(s[1:]) if s[1:].isdigit() else 0) for s in path)
+path_key = order_key  # document order ("m10" after "m9"), as everywhere: model.paths
 
 
 def nodes_to_text(doc: Document, paths: Iterable[Path]) -> str:

@@ -25,6 +25,7 @@ def main(argv: list[str]) -> int:
     app = QApplication.instance() or QApplication([])
     from threedmf.editor.main_window import MainWindow
     from threedmf.editor.settings import Settings
+    from threedmf.model.paths import parse_path
 
     with tempfile.TemporaryDirectory() as tmp:
         settings = Settings(QSettings(str(Path(tmp) / "settings.ini"), QSettings.Format.IniFormat))
@@ -38,7 +39,7 @@ def main(argv: list[str]) -> int:
             app.processEvents()
         doc = window.session.doc
         if len(argv) > 2:
-            target = tuple(argv[2].split("/"))
+            target = parse_path(argv[2])
         else:
             target = next((p for p, n in doc.walk() if n.category == "geometry"), ("0",))
         window.session.select([target])

@@ -21,6 +21,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 from threedmf.model.findings import ERROR, WARNING, Finding, Location
+from threedmf.model.paths import format_path, parse_path
+
+from .session_api import SessionAPI
 
 COLUMNS = ("Severity", "Message", "Location", "Path")
 _ORDER = {ERROR: 0, WARNING: 1}
@@ -63,7 +66,7 @@ class FindingsView(QWidget):
 
     validated = Signal(int)  # number of findings after a validation run
 
-    def __init__(self, session, parent: QWidget | None = None):
+    def __init__(self, session: SessionAPI, parent: QWidget | None = None):
         super().__init__(parent)
         self.setObjectName("findings")
         self.session = session
@@ -110,7 +113,7 @@ class FindingsView(QWidget):
         findings = list(doc.findings)
         seen = {(f.path, f.message) for f in findings}
         for path, node, severity, message in validate(doc, deep=True):
-            key = ("/".join(path), message)
+            key = (format_path(path), message)
             if key not in seen:
                 seen.add(key)
                 loc = Location(offset=node.loc) if node.loc is not None and doc.encoding == "binary" else Location()
@@ -132,7 +135,7 @@ class FindingsView(QWidget):
     def select_row(self, row: int) -> bool:
         """Select the object a finding names (True), or nothing when it names none that exists now."""
         finding = self.model.rows[row]
-        path = tuple(p for p in finding.path.split("/") if p)
+        path = parse_path(finding.path)
         if not path or self.session.node_or_none(path) is None:
             return False
         self.session.select([path])

@@ -10,8 +10,11 @@ from __future__ import annotations
 from PySide6.QtCore import QAbstractTableModel, QModelIndex, Qt
 from PySide6.QtWidgets import QAbstractItemView, QHeaderView, QLabel, QTableView, QVBoxLayout, QWidget
 
+from threedmf.model.paths import format_path
 from threedmf.model.pick import Hit
 from threedmf.model.selection import PartRef
+
+from .session_api import SessionAPI
 
 COLUMNS = ("Path", "Type", "Pick ID", "Part", "Index", "Vertices", "Position", "Distance")
 
@@ -45,7 +48,7 @@ class HitTableModel(QAbstractTableModel):
 
 def cell_text(hit: Hit, column: int) -> str:
     if column == 0:
-        return "/".join(hit.path)
+        return format_path(hit.path)
     if column == 1:
         return hit.type_name
     if column == 2:
@@ -69,7 +72,7 @@ def part_of(hit: Hit) -> PartRef | None:
 class HitList(QWidget):
     """Dock contents: a table of :class:`Hit` rows; choosing one selects it in the session."""
 
-    def __init__(self, session, parent: QWidget | None = None):
+    def __init__(self, session: SessionAPI, parent: QWidget | None = None):
         super().__init__(parent)
         self.setObjectName("hitList")
         self.session = session

@@ -42,6 +42,7 @@ from threedmf.model.commands import (
     replace_texture,
 )
 from threedmf.model.node import Node, Ref
+from threedmf.model.paths import format_path
 from threedmf.model.pick import part_attribute_set
 from threedmf.model.scene.pixels import decode_image, encode_image
 
@@ -54,6 +55,7 @@ from .field_editors import (
     ReadOnlyEditor,
     make_editor,
 )
+from .session_api import SessionAPI
 from .texture_view import IMAGE_TYPES, TextureView, load_rgba, rgba_to_qimage
 
 Path = tuple[str, ...]
@@ -68,7 +70,7 @@ def _deref(node: Node | None) -> Node | None:
 
 
 class PropertyPanel(QWidget):
-    def __init__(self, session, parent: QWidget | None = None):
+    def __init__(self, session: SessionAPI, parent: QWidget | None = None):
         super().__init__(parent)
         self.setObjectName("propertyPanel")
         self.session = session
@@ -306,7 +308,7 @@ class PropertyPanel(QWidget):
         self.picked_set = part_attribute_set(self.node(), self.path, part.kind, part.index)
         text = f"Picked {part.kind} {part.index}"
         if self.picked_set is not None:
-            text += f": its attribute set is {'/'.join(self.picked_set)}"
+            text += f": its attribute set is {format_path(self.picked_set)}"
         self.picked_label.setText(text)
         self.picked_set_button.setVisible(self.picked_set is not None)
         self._picked_row.show()
