@@ -27,7 +27,7 @@ Reader = Callable[[bytes, str], Document]
 def _default_reader(data: bytes, name: str, progress=None) -> Document:
     from threedmf.io import read_bytes
 
-    return read_bytes(data, name, progress)
+    return read_bytes(data, name, progress, freeze_gc=True)  # the editor owns the interpreter: keep gc off the tree
 
 
 PARSE_REPORT_S = 0.1  # at most ten parse progress reports a second reach the UI thread

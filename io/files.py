@@ -33,12 +33,17 @@ class ReadCancelled(Exception):
     """Raised through a read by a ``progress`` callback that wants it stopped (a cancelled load)."""
 
 
-def read_bytes(data: bytes, name: str = "", progress=None) -> Document:
-    """Parse a whole file held in memory. Raises only :class:`ThreeDMFError`."""
+def read_bytes(data: bytes, name: str = "", progress=None, *, freeze_gc: bool = False) -> Document:
+    """Parse a whole file held in memory. Raises only :class:`ThreeDMFError`.
+
+    The cyclic garbage collector is paused while the tree is built and left as it was found.
+    ``freeze_gc=True`` (the editor's loader) also moves the new objects out of its reach
+    (``gc.freeze``), which only an application that owns the interpreter should ask for.
+    """
     kind = detect_encoding(data)
     if kind is None:
         raise ThreeDMFError("not a 3DMF file (it starts with neither '3DMF' nor '3DMetafile')", Location(offset=0, line=1, column=1) if _looks_text(data) else Location(offset=0))
-    with _no_gc(freeze=True):
+    with _no_gc(freeze=freeze_gc):
         return _read(kind, data, progress)
 
 
@@ -88,11 +93,12 @@ def _looks_text(data: bytes) -> bool:
     return bool(data) and all(b in b"\t\r\n" or 0x20 <= b < 0x7F for b in data[:64])
 
 
-def read(path: str | os.PathLike, progress=None) -> Document:
+def read(path: str | os.PathLike, progress=None, *, freeze_gc: bool = False) -> Document:
     """Read a 3DMF file (text or binary, either byte order).  ``doc.findings`` lists what was noticed.
 
     ``progress(done, total)`` is called now and then while objects are read (bytes of a binary file,
-    characters of a text one); raising :class:`ReadCancelled` from it stops the read.
+    characters of a text one); raising :class:`ReadCancelled` from it stops the read.  The garbage
+    collector is left as it was (see :func:`read_bytes` for ``freeze_gc``).
     """
     p = Path(path)
     try:
@@ -105,7 +111,7 @@ def read(path: str | os.PathLike, progress=None) -> Document:
         raise ThreeDMFError(f"{p}: permission denied") from None
     except OSError as exc:
         raise ThreeDMFError(f"{p}: cannot read ({exc.strerror or exc})") from None
-    doc = read_bytes(data, str(p), progress)
+    doc = read_bytes(data, str(p), progress, freeze_gc=freeze_gc)
     doc.path = str(p)
     return doc
 
@@ -130,11 +136,17 @@ def write_bytes(doc: Document, encoding: str = "binary", byteorder: str = "big")
     return b"".join(chunks)
 
 
-def write(doc: Document, path: str | os.PathLike, encoding: str = "binary", byteorder: str = "big") -> list[Finding]:
+def write(doc: Document, path: str | os.PathLike, encoding: str | None = None, byteorder: str | None = None) -> list[Finding]:
     """Write atomically: a temporary file in the same folder, flushed and synced, then renamed over ``path``.
 
-    A failure at any point leaves an existing file at ``path`` untouched.
+    ``encoding`` ("binary" or "text") and ``byteorder`` ("big" or "little", binary only) default to
+    the document's own, the ones it was read in, so a read-and-write keeps the file's form.
+    Returns findings about what the encoding could not represent (text: NaN payloads, trailing
+    bytes); raises :class:`~threedmf.io.errors.WriteError` naming the object that cannot be
+    written.  A failure at any point leaves an existing file at ``path`` untouched.
     """
+    encoding = doc.encoding if encoding is None else encoding
+    byteorder = (doc.byteorder or "big") if byteorder is None else byteorder
     chunks, findings = encode(doc, encoding, byteorder)
     atomic_write(path, chunks)
     return findings

@@ -96,3 +96,52 @@ def test_progress_is_reported_while_reading_and_can_stop_it(encoding):
 
     with pytest.raises(ReadCancelled):
         read_bytes(data, progress=stop)
+
+
+def test_read_leaves_the_garbage_collector_alone(tmp_path: Path):
+    """A library read neither freezes objects nor leaves the collector switched off (only the editor may freeze)."""
+    import gc
+
+    frozen = gc.get_freeze_count()
+    for enabled in (True, False):
+        (gc.enable if enabled else gc.disable)()
+        try:
+            tio.read(SAMPLE)
+            tio.read_bytes(SAMPLE.read_bytes())
+            assert gc.isenabled() is enabled
+            assert gc.get_freeze_count() == frozen
+        finally:
+            gc.enable()
+    gc.disable()
+    try:
+        tio.read_bytes(SAMPLE.read_bytes(), freeze_gc=True)
+        assert gc.get_freeze_count() > frozen, "freeze_gc=True (the editor's loader) freezes the new tree"
+        assert not gc.isenabled()
+    finally:
+        gc.unfreeze()
+        gc.enable()
+
+
+@pytest.mark.parametrize("encoding,order", [("text", "big"), ("binary", "big"), ("binary", "little")])
+def test_write_defaults_to_the_documents_own_encoding_and_byte_order(tmp_path: Path, encoding: str, order: str):
+    first = tmp_path / "first.3dmf"
+    tio.write(tio.read(SAMPLE), first, encoding=encoding, byteorder=order)
+    doc = tio.read(first)
+    again = tmp_path / "again.3dmf"
+    tio.write(doc, again)
+    assert again.read_bytes() == first.read_bytes()
+    tio.write(doc, again, encoding="binary")  # an explicit encoding keeps the document's byte order
+    assert tio.read(again).byteorder == (order if encoding == "binary" else "big")
+
+
+def test_write_error_is_exported_from_io():
+    from threedmf.io import WriteError
+    from threedmf.io import binary_writer, errors
+
+    assert WriteError is errors.WriteError is binary_writer.WriteError
+    assert issubclass(WriteError, ValueError)
+    doc = tio.read(SAMPLE)
+    mesh = next(n for n in doc.nodes() if n.type_name == "TriMesh")
+    mesh.fields["triangles"] = mesh.fields["triangles"].astype("u4") + 100_000  # indices wider than the binary field
+    with pytest.raises(WriteError, match="TriMesh"):
+        tio.write_bytes(doc, "binary")
