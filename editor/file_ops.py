@@ -1,12 +1,17 @@
-"""New, Open, Open Recent, Save, Save As, Revert, and the "save changes?" question.
+"""New, Open, Open Recent, Save, Save As, Revert, and the "save changes?" and "changed on disk" questions.
 
 Every dialog is a thin wrapper around a method that takes the answer
 (``open_path``, ``save_as(path, encoding, byteorder)``), and the questions
-and error boxes are attributes (``ask_save``, ``ask_revert``, ``show_error``)
-that tests replace, so no test ever waits on a modal dialog.  Saving goes
-through :func:`threedmf.io.write`, which writes a temporary file in the
-same folder, syncs it and renames it over the target: a failed save leaves
-the original file untouched.
+and error boxes are attributes (``ask_save``, ``ask_revert``, ``ask_overwrite``,
+``show_error``) that tests replace, so no test ever waits on a modal dialog.
+Saving goes through :func:`threedmf.io.write`, which writes a temporary file
+in the same folder, syncs it and renames it over the target: a failed save
+leaves the original file untouched.
+
+Another program may rewrite the file while it is open here.  The file's
+:func:`disk_stamp` is recorded when it is opened (before it is read) and when
+it is saved; saving over it when the stamp on disk is different asks first
+(Overwrite / Cancel), so someone else's changes are not lost silently.
 """
 from __future__ import annotations
 
@@ -19,6 +24,9 @@ from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 from threedmf.model.document import Document
 
 SAVE, DISCARD, CANCEL = "save", "discard", "cancel"
+
+#: What identifies a file's content on disk without reading it: (mtime in ns, size, inode, device).
+DiskStamp = tuple[int, int, int, int]
 
 #: Save As choices: dialog filter -> (encoding, byte order).
 SAVE_FILTERS = {
@@ -40,6 +48,30 @@ def _default_ask_save(parent: QWidget, name: str) -> str:
         QMessageBox.StandardButton(answer), CANCEL)
 
 
+def disk_stamp(path: str | os.PathLike) -> DiskStamp | None:
+    """The file's :data:`DiskStamp`, or None when there is no file there.
+
+    The inode is part of it because editors and our own atomic save replace a file by renaming a new one over it,
+    which can keep the size and (within a coarse clock) the modification time."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return (st.st_mtime_ns, st.st_size, st.st_ino, st.st_dev)
+
+
+def _default_ask_overwrite(parent: QWidget, name: str) -> bool:
+    box = QMessageBox(QMessageBox.Icon.Warning, "File changed on disk",
+                      f"{name} has been changed on disk since you opened it.", QMessageBox.StandardButton.Cancel, parent)
+    box.setObjectName("changedOnDiskQuestion")
+    box.setInformativeText("Overwrite it with your version? The changes made outside 3DMF Studio will be lost.")
+    overwrite = box.addButton("Overwrite", QMessageBox.ButtonRole.DestructiveRole)
+    overwrite.setObjectName("overwriteButton")
+    box.setDefaultButton(QMessageBox.StandardButton.Cancel)
+    box.exec()
+    return box.clickedButton() is overwrite
+
+
 class FileOps(QObject):
     opened = Signal(str)  # a document was opened (its path), or "" for New
     saved = Signal(str)  # path written
@@ -56,8 +88,13 @@ class FileOps(QObject):
         self.ask_save: Callable[[str], str] = lambda name: _default_ask_save(window, name)
         self.ask_revert: Callable[[str], bool] = lambda name: QMessageBox.question(
             window, "Revert", f"Discard your changes and reload {name} from disk?") == QMessageBox.StandardButton.Yes
+        self.ask_overwrite: Callable[[str], bool] = lambda name: _default_ask_overwrite(window, name)
         self.show_error: Callable[[str, str], None] = lambda title, text: QMessageBox.critical(window, title, text)
         self._index_at_open = 0
+        # The file the current document was read from or last saved to, as it was on disk then (None: no such file).
+        self._on_disk: tuple[str, DiskStamp] | None = None
+        self._opening: tuple[str, DiskStamp | None] | None = None  # stamp taken before the loader read the file
+        session.replaced.connect(self._forget_disk_state)  # also when a document arrives by other ways (recovery)
         loader.finished.connect(self._loaded)
         loader.failed.connect(self._failed)
 
@@ -107,6 +144,7 @@ class FileOps(QObject):
             return False
         self.message.emit(f"Opening {path}…")
         self._index_at_open = self.session.undo_stack.index()
+        self._opening = (str(path), disk_stamp(path))  # before reading: a change while it loads is noticed too
         self.loader.load(str(path))
         return True
 
@@ -124,6 +162,9 @@ class FileOps(QObject):
             return  # edited while the file was loading, and the user keeps those edits
         self._replace(doc)
         if doc.path:
+            opening, self._opening = self._opening, None
+            stamp = opening[1] if opening is not None and opening[0] == doc.path else disk_stamp(doc.path)
+            self._remember_disk_state(doc.path, stamp)
             self.settings.add_recent(doc.path)
         errors = len(doc.errors)
         self.message.emit(f"Opened {doc.path} ({len(doc.findings)} finding(s), {errors} error(s))")
@@ -137,6 +178,21 @@ class FileOps(QObject):
         if self.autosave is not None:
             self.autosave.discard()
         self.session.set_document(doc)
+
+    # -- the file on disk --------------------------------------------------------------------------
+    def _forget_disk_state(self) -> None:
+        self._on_disk = None
+
+    def _remember_disk_state(self, path: str, stamp: DiskStamp | None) -> None:
+        self._on_disk = (os.path.realpath(path), stamp) if stamp is not None else None
+
+    def changed_on_disk(self, path: str | os.PathLike) -> bool:
+        """True when ``path`` is the file the document came from (or was last saved to) and another program has
+        rewritten it since. A file that is gone now counts as unchanged: saving recreates it and loses nothing."""
+        if self._on_disk is None or os.path.realpath(path) != self._on_disk[0]:
+            return False
+        now = disk_stamp(path)
+        return now is not None and now != self._on_disk[1]
 
     # -- save ------------------------------------------------------------------------------------
     def save(self) -> bool:
@@ -164,6 +220,9 @@ class FileOps(QObject):
 
         doc = self.session.doc
         path = str(path)
+        if self.changed_on_disk(path) and not self.ask_overwrite(Path(path).name):
+            self.message.emit(f"Not saved: {path} was changed on disk since it was opened")
+            return False
         try:
             notes = write(doc, path, encoding=encoding, byteorder=byteorder)
         except OSError as exc:
@@ -171,6 +230,7 @@ class FileOps(QObject):
         except Exception as exc:  # WriteError: an object that cannot be represented (names which one)
             return self._save_failed(path, str(exc))
         doc.path, doc.encoding, doc.byteorder = path, encoding, byteorder
+        self._remember_disk_state(path, disk_stamp(path))
         self.session.mark_saved()
         if self.autosave is not None:
             self.autosave.discard()

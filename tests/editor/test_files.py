@@ -240,3 +240,109 @@ def test_a_long_parse_reports_progress_and_cancel_stops_it(qtbot, window, tmp_pa
     assert reports[-1][0] < reports[-1][1]
     QApplication.processEvents()
     assert window.session.doc.path == str(SAMPLE) and not window.loader.busy
+
+
+# -- saving over a file that another program changed since it was opened --------------------------------------------
+
+def _rewrite_behind_the_editors_back(path) -> bytes:
+    """Another program saves the file (a different content, as an editor does: new file renamed over it)."""
+    other = read(SAMPLE)
+    other.roots.append(new("Box"))
+    write(other, path, encoding="text")
+    return path.read_bytes()
+
+
+def test_saving_over_a_file_changed_on_disk_asks_and_cancel_keeps_it(qtbot, window, tmp_path):
+    target = tmp_path / "scene.3dmf"
+    write(read(SAMPLE), target, encoding="text")
+    open_and_wait(qtbot, window, target)
+    edit(window)
+    theirs = _rewrite_behind_the_editors_back(target)
+    asked = []
+    window.file_ops.ask_overwrite = lambda name: asked.append(name) or False
+    assert window.file_ops.changed_on_disk(target)
+    assert not window.file_ops.save()
+    assert asked == ["scene.3dmf"]
+    assert target.read_bytes() == theirs, "Cancel leaves the other program's file as it is"
+    assert window.isWindowModified() and "changed on disk" in window.statusBar().currentMessage()
+    # Overwrite: our version replaces theirs, and the next save does not ask again.
+    window.file_ops.ask_overwrite = lambda name: asked.append(name) or True
+    assert window.file_ops.save()
+    assert len(asked) == 2 and read(target).roots[-1].type_name == "Torus"
+    assert not window.isWindowModified()
+    edit(window)
+    assert window.file_ops.save() and len(asked) == 2
+
+
+def test_saving_an_unchanged_file_does_not_ask(qtbot, window, tmp_path):
+    target = tmp_path / "scene.3dmf"
+    write(read(SAMPLE), target, encoding="binary")
+    open_and_wait(qtbot, window, target)
+    window.file_ops.ask_overwrite = lambda name: pytest.fail("unexpected overwrite question")
+    for _ in range(2):  # our own save (a new file renamed over the old one) is not a change by someone else
+        edit(window)
+        assert window.file_ops.save()
+    st = target.stat()  # touched only (a second later): the editor cannot tell that apart from a rewrite...
+    os.utime(target, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))
+    window.file_ops.ask_overwrite = lambda name: True
+    assert window.file_ops.changed_on_disk(target)
+    edit(window)
+    assert window.file_ops.save()
+    target.unlink()  # ...while a file that is gone loses nothing when the save recreates it
+    edit(window)
+    window.file_ops.ask_overwrite = lambda name: pytest.fail("unexpected overwrite question")
+    assert window.file_ops.save() and read(target).roots[-1].type_name == "Torus"
+
+
+def test_the_changed_on_disk_question_is_a_real_dialog(qtbot, window, tmp_path):
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QMessageBox, QPushButton
+
+    from threedmf.editor import file_ops
+
+    target = tmp_path / "scene.3dmf"
+    write(read(SAMPLE), target, encoding="text")
+    open_and_wait(qtbot, window, target)
+    edit(window)
+    theirs = _rewrite_behind_the_editors_back(target)
+    window.file_ops.ask_overwrite = lambda name: file_ops._default_ask_overwrite(window, name)
+    seen = []
+
+    def answer(button: str) -> None:
+        box = QApplication.activeModalWidget()
+        if not isinstance(box, QMessageBox):  # not shown yet: look again
+            QTimer.singleShot(20, lambda: answer(button))
+            return
+        seen.append((box.objectName(), box.text()))
+        if button == "cancel":
+            box.button(QMessageBox.StandardButton.Cancel).click()
+        else:
+            box.findChild(QPushButton, "overwriteButton").click()
+
+    QTimer.singleShot(0, lambda: answer("cancel"))
+    assert not window.file_ops.save()
+    assert target.read_bytes() == theirs
+    QTimer.singleShot(0, lambda: answer("overwrite"))
+    assert window.file_ops.save()
+    assert read(target).roots[-1].type_name == "Torus"
+    assert [name for name, _ in seen] == ["changedOnDiskQuestion"] * 2
+    assert "scene.3dmf has been changed on disk" in seen[0][1]
+
+
+def test_a_change_while_the_file_loads_is_noticed(qtbot, window, tmp_path):
+    target = tmp_path / "scene.3dmf"
+    write(read(SAMPLE), target, encoding="text")
+    release = threading.Event()
+
+    def slow_reader(data, name):
+        release.wait(10)
+        from threedmf.io import read_bytes
+
+        return read_bytes(data, name)
+
+    window.loader.reader = slow_reader
+    with qtbot.waitSignal(window.file_ops.opened, timeout=20000):
+        window.file_ops.open_path(target, ask=False)
+        _rewrite_behind_the_editors_back(target)  # after the stamp was taken, before the document arrives
+        release.set()
+    assert window.file_ops.changed_on_disk(target)
