@@ -13,9 +13,9 @@ work as Qt code expects.  Two directions:
   QUndoView row, which steps through ``setIndex``) call an entry's
   ``undo``/``redo``; the entry forwards to ``History.undo``/``redo``
   with ``_forwarding`` set, so the resulting event is not replayed a second
-  time.  Python callers of ``undo``, ``redo``, ``setIndex``, ``setClean``,
-  ``resetClean`` and ``clear`` reach the overrides below, which ask the
-  History directly.
+  time.  Python callers of ``push`` (model commands only), ``undo``,
+  ``redo``, ``setIndex``, ``setClean``, ``resetClean`` and ``clear`` reach
+  the overrides below, which ask the History directly.
 
 The stack never merges on its own (entries have no ``id()``), so its index,
 count and clean index always equal the History's.
@@ -25,6 +25,7 @@ from __future__ import annotations
 from PySide6.QtCore import QObject
 from PySide6.QtGui import QUndoCommand, QUndoStack
 
+from threedmf.model.commands import Command
 from threedmf.model.history import History, HistoryEvent
 
 
@@ -116,6 +117,12 @@ class HistoryStack(QUndoStack):
             self._forwarding = False
 
     # Python callers get the History's answer directly (Qt's own signals and slots reach the entries above).
+    def push(self, command) -> None:
+        """Push a *model* command through the History; a QUndoCommand of its own would bypass the model."""
+        if not isinstance(command, Command):
+            raise TypeError("push model commands (threedmf.model.commands) through Session.push or History.push")
+        self.history.push(command)
+
     def undo(self) -> None:
         self.history.undo()
 

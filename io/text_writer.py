@@ -15,7 +15,7 @@ from threedmf.model.findings import WARNING, Finding
 from threedmf.model.attribute_arrays import UnsizedAttributeArray, attribute_array_shape
 from threedmf.model.layouts import choose_layout, derive_counts
 from threedmf.model.node import Node, Ref, UnknownNode
-from threedmf.model.paths import CHILD_FMT, MEMBER_FMT, format_path
+from threedmf.model.paths import CHILD_FMT, MEMBER_FMT, ROOT_FMT, format_path
 from threedmf.model.primitives import PRIMITIVES, flag_keywords
 
 from .errors import WriteError
@@ -102,7 +102,7 @@ class TextWriter:
         for i, node in enumerate(doc.roots):
             if i == toc_at:
                 self.write_toc()
-            self.write_node(node, 0, (str(i),))
+            self.write_node(node, 0, (ROOT_FMT % i,))
         if toc_at is not None and toc_at >= len(doc.roots):
             self.write_toc()
         if doc.trailing:

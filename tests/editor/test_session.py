@@ -183,3 +183,12 @@ def test_select_with_a_part_is_one_signal(session):
     session.select([("0", "m0")])
     session.select([("0", "m2")], PartRef(("0", "m2"), "face", 0))
     assert seen == [((("0", "m0"),), ()), ((("0", "m2"),), (("0", "m0"),))]
+
+
+def test_the_mirror_stack_takes_no_commands_of_its_own(session):
+    from PySide6.QtGui import QUndoCommand
+
+    with pytest.raises(TypeError):
+        session.undo_stack.push(QUndoCommand("bypass"))
+    session.undo_stack.push(cmd.SetField("0/m1", "diffuseColor", (1.0, 0.0, 0.0)))  # a model command is fine
+    assert len(session.history) == 1 and session.undo_stack.count() == 1

@@ -112,3 +112,26 @@ def test_many_triangles_are_validated_in_one_pass():
     doc = Document(roots=[Node(CATALOGUE["Triangle"], {"vertices": v[i]}) for i in range(5000)])
     found = list(validate(doc))
     assert [p for p, *_ in found] == [("1234",)]
+
+
+def test_the_document_announces_changes_to_its_subscribers():
+    from threedmf.model.commands import Change, Delete, History, SetField
+
+    doc = scene()
+    seen: list[Change] = []
+    doc.subscribe(seen.append)
+    history = History(doc)
+    history.push(SetField("0/c0/c0", "diffuseColor", (0.0, 1.0, 0.0)))
+    history.push(Delete("1/m0"))
+    history.undo()
+    assert [c.fields for c in seen] == [[("0", "c0", "c0")], [], []]
+    assert [c.structure for c in seen] == [[], [("1",)], [("1",)]]
+    doc.notify(Change(fields=[("0",)]))  # a script that edited a node by hand tells the views itself
+    assert seen[-1].fields == [("0",)]
+    doc.unsubscribe(seen.append)
+    history.redo()
+    assert len(seen) == 4
+    twin = scene()
+    twin.roots[1].members.pop(0)
+    twin.roots[0].children[0].children[0].fields["diffuseColor"] = (0.0, 1.0, 0.0)
+    assert doc == twin and "_listeners" not in repr(doc)  # listeners take no part in equality or repr
