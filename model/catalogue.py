@@ -152,6 +152,7 @@ class ObjectType:
     structural: bool = False
     note: str = ""
     default_layout: str | None = None
+    state: str | None = None  # styles: the scene-evaluation state entry the style sets (threedmf.model.scene.evaluate.State)
     derived: dict[str, str] = dc_field(default_factory=dict)  # count field -> array field it counts
 
     @property

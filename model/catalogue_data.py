@@ -21,7 +21,7 @@ ELEMENT_CHILDREN = ("Apple Computer, Inc.:NameElement", "Apple Computer, Inc.:UR
 
 
 def T(name: str, tag: str | None, category: str, *layouts, aliases=(), alt=(), children=(), custom=False,
-      structural=False, note="", default_layout=None) -> ObjectType:
+      structural=False, note="", default_layout=None, state=None) -> ObjectType:
     return ObjectType(
         name=name,
         code=fourcc(tag) if tag else None,
@@ -34,6 +34,7 @@ def T(name: str, tag: str | None, category: str, *layouts, aliases=(), alt=(), c
         structural=structural,
         note=note,
         default_layout=default_layout,
+        state=state,
     )
 
 
@@ -161,19 +162,19 @@ def _types() -> list[ObjectType]:
         T("VertexAttributeSetList", "vasl", "attribute-set", *setlist_layouts(), children=("AttributeSet",)),
         T("GeometryAttributeSetList", "gasl", "attribute-set", *setlist_layouts(), children=("AttributeSet",)),
         # ---- styles (§4.7) ----
-        T("BackfacingStyle", "bckf", "style", L("style", "backfacing:Enum{Backfacing}=Both")),
-        T("InterpolationStyle", "intp", "style", L("style", "interpolation:Enum{Interpolation}=Vertex")),
-        T("FillStyle", "fist", "style", L("style", "fill:Enum{Fill}=Filled")),
-        T("HighlightStyle", "high", "style", empty, children=("AttributeSet",)),
+        T("BackfacingStyle", "bckf", "style", L("style", "backfacing:Enum{Backfacing}=Both"), state="backfacing"),
+        T("InterpolationStyle", "intp", "style", L("style", "interpolation:Enum{Interpolation}=Vertex"), state="interpolation"),
+        T("FillStyle", "fist", "style", L("style", "fill:Enum{Fill}=Filled"), state="fill"),
+        T("HighlightStyle", "high", "style", empty, state="highlight", children=("AttributeSet",)),
         T("SubdivisionStyle", "sbdv", "style",
           L("constant", "method:Enum{SubdivisionMethod}=Constant c1:Uns32=10 c2:Uns32=10", when="method == 0"),
           L("space", "method:Enum{SubdivisionMethod}=ScreenSpace c1:Float32=20", when="method != 0"),
-          default_layout="space"),
-        T("OrientationStyle", "ofdr", "style", L("style", "orientation:Enum{Orientation}=CounterClockwise"), alt=("ornt",)),
-        T("ReceiveShadowsStyle", "rcsh", "style", L("style", "receiveShadows:Boolean=True"), aliases=("ReceiveShadows",)),
-        T("CastShadowsStyle", "cash", "style", L("style", "castShadows:Boolean=True")),
-        T("PickIDStyle", "pkid", "style", L("style", "id:Uns32")),
-        T("PickPartsStyle", "pkpt", "style", L("style", "parts:Flags{PickParts}=Object")),
+          default_layout="space", state="subdivision"),
+        T("OrientationStyle", "ofdr", "style", L("style", "orientation:Enum{Orientation}=CounterClockwise"), alt=("ornt",), state="orientation"),
+        T("ReceiveShadowsStyle", "rcsh", "style", L("style", "receiveShadows:Boolean=True"), aliases=("ReceiveShadows",), state="receive_shadows"),
+        T("CastShadowsStyle", "cash", "style", L("style", "castShadows:Boolean=True"), state="cast_shadows"),
+        T("PickIDStyle", "pkid", "style", L("style", "id:Uns32"), state="pick_id"),
+        T("PickPartsStyle", "pkpt", "style", L("style", "parts:Flags{PickParts}=Object"), state="pick_parts"),
         T("AntiAliasStyle", "anti", "style", L("style", "state:Switch=Off mode:Flags{AntiAliasMode}=Edges quality:Float32=1")),
         T("FogStyle", "fogg", "style",
           L("style", "state:Switch=Off mode:Enum{FogMode}=Linear fogStart:Float32=1 fogEnd:Float32=1000 density:Float32=0.5 color:ColorARGB=1,1,1,1")),
