@@ -317,8 +317,7 @@ def cmd_convert(args) -> int:
     refused = _refuse_damaged(doc, args.input, args.force, str(dst))
     if refused is not None:
         return refused
-    from threedmf.io import write
-    from threedmf.io.binary_writer import WriteError
+    from threedmf.io import WriteError, write
 
     try:
         notes = write(doc, dst, encoding=args.encoding, byteorder="little" if args.little_endian else "big")
