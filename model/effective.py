@@ -5,10 +5,14 @@ other surface attribute) it is actually drawn with, and whether that value is
 set on the object itself, inherited from an attribute set met earlier (at top
 level, in an enclosing group, a shared set through a reference), or the
 renderer's default.  The answer must agree with what the 3D view draws, so
-this module does not restate the inheritance rules: it runs the scene
-evaluator of :mod:`threedmf.model.scene.evaluate` itself, with hooks that
-record the source path of every attribute as the evaluator's own state
-changes, and stops before any tessellation.
+this module states no inheritance rule of its own: it walks the document with
+the evaluator's public :class:`~threedmf.model.scene.evaluate.Traversal`,
+whose hooks record the path of every attribute as the traversal's state
+changes (``applied``), keep those records scoped like the state (``push`` /
+``pop``), skip everything that draws (``enter``), and stop at the object
+asked about.  The object's own layers come from
+:func:`~threedmf.model.scene.evaluate.attribute_layers`, the function the
+evaluator combines a geometry's attributes with.
 
 Rules that follow from the evaluator (and are tested in ``tests/model/test_effective.py``):
 
@@ -18,21 +22,22 @@ Rules that follow from the evaluator (and are tested in ``tests/model/test_effec
 * a TextureShader met in a group is the surface shader unless an attribute set names one;
 * a highlighted geometry (HighlightState true) takes the HighlightStyle's attributes.
 
+An object inside a group that is not drawn (DoNotDraw, an InfoGroup, an
+IOProxy representation not used) is answered as if the group were drawn.
 Per-face / per-vertex attributes (set lists, attribute arrays, cap sets) are
 parts of the geometry and are not summarised here.
 """
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from .catalogue_data import CATALOGUE
 from .commands import Batch, Command, Delete, Insert, clone
 from .document import Document, Path
 from .node import Node, Ref, new
-
-# The module (``scene.evaluate`` the attribute is the function of the same name).
+# the module (``threedmf.model.scene.evaluate``; the package attribute of that name is the function)
 ev = importlib.import_module(".scene.evaluate", __package__)
 
 #: Surface attribute types, in the order the panel lists them (the AttributeSet's allowed attribute children).
@@ -71,120 +76,70 @@ def default_of(type_name: str) -> Any:
     """The value an attribute has when nothing sets it (the catalogue default, as the evaluator reads it)."""
     if type_name == "TextureShader":
         return None
-    return ev._attribute_value(new(type_name))
+    return ev.attribute_value(new(type_name))
 
 
-# -- the evaluator, instrumented ---------------------------------------------------------------
+# -- the traversal, with hooks that record where attributes come from -----------------------------
 
 @dataclass
-class _Tracked(ev.State):
-    """Evaluator state plus, per attribute, the path of the attribute object that set it."""
+class _Sources:
+    """Per attribute type, the (attribute path, set path) that last set it; scoped like the evaluator's state."""
 
-    sources: dict | None = None  # type name -> (attribute path, set path)
+    attrs: dict = field(default_factory=dict)
     shader_path: Path | None = None
-    highlight_sources: dict | None = None
+    highlight: dict | None = None
 
-    def copy(self) -> "_Tracked":
-        twin = super().copy()
-        twin.sources = dict(self.sources or {})
-        twin.highlight_sources = None if self.highlight_sources is None else dict(self.highlight_sources)
-        return twin
+    def copy(self) -> "_Sources":
+        return _Sources(dict(self.attrs), self.shader_path, None if self.highlight is None else dict(self.highlight))
 
 
-class _Found(Exception):
-    """Raised to stop the traversal once the target object has been reached."""
-
-    def __init__(self, state: _Tracked):
-        self.state = state
+class _Found(ev.StopTraversal):
+    pass
 
 
-def _attribute_paths(set_node: Node, set_path: Path) -> dict[str, Path]:
-    """Type name -> path of the attribute child that :func:`evaluate.attributes_of` takes it from (last wins)."""
-    out: dict[str, Path] = {}
-    for i, child in enumerate(set_node.children):
-        target = ev._deref(child)
-        if target is None or target.type is None:
-            continue
-        path = set_path + (f"c{i}",) + (("r",) if isinstance(child, Ref) else ())
-        if target.category == "attribute" or target.type.name == "TextureShader":
-            out[target.type.name] = path
-    return out
-
-
-class _Tracer(ev._Evaluator):
-    """The scene evaluator, recording attribute sources and stopping at ``goal`` before drawing anything."""
+class _Tracer(ev.Hooks):
+    """Follows the traversal to ``goal`` without drawing, recording attribute sources on the way."""
 
     def __init__(self, goal: Path):
-        super().__init__(ev.Scene())
         self.goal = goal
+        self.stack = [_Sources()]
+        self.found: tuple[ev.State, _Sources] | None = None
 
-    def node(self, node: Node, path: tuple, state: ev.State) -> None:
+    def enter(self, node: Node, path: Path, state: ev.State) -> bool:
         if path == self.goal:
-            raise _Found(state.copy())
-        if self.goal[:len(path)] != path:
-            return self._side_effects(node, path, state)
-        # An ancestor of the goal: only references and groups lead further (geometry parts are not traversed).
-        if isinstance(node, Ref):
-            if node.target is not None:
-                self.node(node.target, path + ("r",), state)
-        elif node.members is not None:
-            self.group(node, path, state)
+            self.found = (state.copy(), self.stack[-1].copy())
+            raise _Found
+        if isinstance(node, Ref) or node.type is None:
+            return True  # a reference leads to its target, which is entered in turn
+        # drawing changes no state: skip tessellation and scene items
+        return not (node.category in ("geometry", "light", "camera") or node.type.name == "ViewHints")
 
-    def _side_effects(self, node: Node, path: tuple, state: ev.State) -> None:
-        """What an object that does not lead to the goal does to the state (no drawing)."""
-        if isinstance(node, Ref):
-            if node.target is not None and self.depth < 64:
-                self.depth += 1
-                self._side_effects(node.target, path + ("r",), state)
-                self.depth -= 1
-            return
-        if node.type is None:
-            return
+    def applied(self, node: Node, path: Path, state: ev.State) -> None:
+        top = self.stack[-1]
         name = node.type.name
         if name == "AttributeSet":
-            for key, where in _attribute_paths(node, path).items():
-                state.sources[key] = (where, path)
+            for key, _value, where in ev.attribute_entries(node, path):
+                top.attrs[key] = (where, path)
         elif name == "TextureShader":
-            state.shader_path = path
-        elif name == "HighlightStyle":
-            state.highlight_sources = {}
-            for i, child in enumerate(node.children):
-                target = ev._deref(child)
-                cpath = path + (f"c{i}",) + (("r",) if isinstance(child, Ref) else ())
-                if target is not None and target.type is not None and target.type.name == "AttributeSet":
-                    for key, where in _attribute_paths(target, cpath).items():
-                        state.highlight_sources[key] = (where, path)
-                elif target is not None and target.category == "attribute":
-                    state.highlight_sources[target.type.name] = (cpath, path)
-        if node.category in ("geometry", "light", "camera") or name == "ViewHints":
-            return  # they do not change the state; skip tessellation and scene items
-        super().node(node, path, state)
+            top.shader_path = path
+        elif node.type.state == "highlight":
+            top.highlight = {key: (where, path) for key, _value, where in ev.highlight_entries(node, path)}
 
-    def group(self, group: Node, path: tuple, state: ev.State) -> None:
-        if self.goal[:len(path)] == path and len(self.goal) > len(path):
-            # The goal is inside: descend even a DoNotDraw/InfoGroup so its attributes can be shown.
-            flags = 0
-            for child in group.children:
-                if child.type is not None and child.type.name == "DisplayGroupState":
-                    flags = int(child.fields.get("traversal", 0))
-            inner = state if flags & ev.INLINE else state.copy()
-            members = list(enumerate(group.members))
-            if group.type.name == "OrderedDisplayGroup":
-                members.sort(key=lambda im: ev.ORDERED.index(im[1].category) if im[1].category in ev.ORDERED else len(ev.ORDERED))
-            for i, member in members:
-                self.node(member, path + (f"m{i}",), inner)
-            return
-        super().group(group, path, state)
+    def push(self, group: Node, path: Path, state: ev.State) -> None:
+        self.stack.append(self.stack[-1].copy())
+
+    def pop(self, group: Node, path: Path, state: ev.State) -> None:
+        self.stack.pop()
+
+    def enter_hidden(self, group: Node, path: Path, state: ev.State) -> bool:
+        return self.goal[:len(path)] == path and len(self.goal) > len(path)  # the goal is inside: answer it anyway
 
 
-def _state_at(doc: Document, path: Path) -> _Tracked | None:
-    """The evaluator's state as the traversal reaches ``path`` (None if it never does)."""
+def _state_at(doc: Document, path: Path) -> tuple[ev.State, _Sources] | None:
+    """The evaluator's state, and where its attributes came from, as the traversal reaches ``path`` (None: never)."""
     tracer = _Tracer(tuple(path))
-    try:
-        tracer.sequence(doc.roots, (), _Tracked(sources={}), top=True)
-    except _Found as found:
-        return found.state
-    return None
+    ev.walk(doc, tracer)
+    return tracer.found
 
 
 def _goal_node(doc: Document, path: Path) -> Node:
@@ -194,16 +149,7 @@ def _goal_node(doc: Document, path: Path) -> Node:
 
 def _own_sets(node: Node, path: Path) -> list[tuple[Path, Node, bool]]:
     """(path, AttributeSet, reached through a reference) for each AttributeSet child of a geometry."""
-    out = []
-    base = path + (("r",) if isinstance(node, Ref) else ())
-    target = node.target if isinstance(node, Ref) else node
-    for i, child in enumerate(target.children):
-        inner = ev._deref(child)
-        if inner is not None and inner.type is not None and inner.type.name == "AttributeSet":
-            cpath = base + (f"c{i}",)
-            shared = isinstance(child, Ref)
-            out.append((cpath + (("r",) if shared else ()), inner, shared))
-    return out
+    return ev.own_attribute_sets(node, path)
 
 
 def effective_attributes(doc: Document, path: Path) -> list[EffectiveAttribute]:
@@ -213,28 +159,25 @@ def effective_attributes(doc: Document, path: Path) -> list[EffectiveAttribute]:
     the answer is what an object placed there would inherit.
     """
     path = tuple(path)
-    state = _state_at(doc, path)
-    if state is None:  # not reached by the traversal (inside a geometry, a ViewHints): nothing inherited
-        state = _Tracked(sources={})
+    reached = _state_at(doc, path)
+    state, found = reached if reached is not None else (ev.State(), _Sources())  # never reached: nothing inherited
     values = dict(state.attrs)
     sources: dict[str, tuple[str, Path | None, Path | None, bool]] = {
-        k: (INHERITED, where, set_path, False) for k, (where, set_path) in (state.sources or {}).items()}
+        k: (INHERITED, where, set_path, False) for k, (where, set_path) in found.attrs.items()}
     node = doc.node_at(path)
-    goal = _goal_node(doc, path)
-    if goal.category == "geometry":
-        for set_path, set_node, shared in _own_sets(node, path):
-            values.update(ev.attributes_of(set_node))
-            for key, where in _attribute_paths(set_node, set_path).items():
-                sources[key] = (HERE, where, set_path, shared)
-        if state.highlight is not None and values.get("HighlightState"):
-            values.update(state.highlight)
-            for key, (where, style_path) in (state.highlight_sources or {}).items():
-                sources[key] = (INHERITED, where, style_path, False)
+    if _goal_node(doc, path).category == "geometry":
+        for layer, set_path, shared, entries in ev.attribute_layers(node, path, state):
+            for key, value, where in entries:
+                values[key] = value
+                if layer == "here":
+                    sources[key] = (HERE, where, set_path, shared)
+                else:  # the HighlightStyle's attributes, recorded when the traversal applied the style
+                    where, style_path = (found.highlight or {}).get(key, (None, None))
+                    sources[key] = (INHERITED, where, style_path, False)
     out = []
     for name in SURFACE_ATTRIBUTES:
         if name == "TextureShader" and name not in values and state.shader is not None:
-            shader_path = state.shader_path
-            out.append(EffectiveAttribute(name, state.shader, INHERITED, shader_path, shader_path))
+            out.append(EffectiveAttribute(name, state.shader, INHERITED, found.shader_path, found.shader_path))
         elif name in values:
             kind, where, set_path, shared = sources.get(name, (INHERITED, None, None, False))
             out.append(EffectiveAttribute(name, values[name], kind, where, set_path, shared))
@@ -293,7 +236,7 @@ def revert(doc: Document, path: Path, type_name: str) -> Command:
         if shared:
             continue
         doomed = [i for i, c in enumerate(set_node.children)
-                  if (t := ev._deref(c)) is not None and t.type is not None and t.type.name == type_name]
+                  if (t := ev.deref(c)) is not None and t.type is not None and t.type.name == type_name]
         if not doomed:
             continue
         if len(doomed) == len(set_node.children):

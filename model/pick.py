@@ -32,11 +32,9 @@ from typing import Iterable
 import numpy as np
 
 from .scene.drawitem import DrawItem, Scene
+from .scene.tessellate import FACETED  # noqa: F401 - geometry with faces, edges and vertices of its own (a forced part mode applies)
 
 MESH_TYPES = frozenset({"Mesh", "TriMesh", "TriGrid"})
-# geometry made of flat faces, edges and vertices of its own (a forced part mode applies to these);
-# quadrics, NURBS and markers are surfaces or images whose tessellation has no parts of the file's
-FACETED = MESH_TYPES | {"Box", "Triangle", "Polygon", "GeneralPolygon", "Polyhedron", "Line", "PolyLine", "Point"}
 FACE, EDGE, VERTEX = 1, 2, 4
 MODES = ("file", "object", "face", "edge", "vertex")
 _FORCED = {"object": 0, "face": FACE, "edge": EDGE, "vertex": VERTEX}

@@ -4,12 +4,17 @@ One DrawItem is one geometry object at one place in the tree (a referenced
 object drawn twice gives two items with different instance paths).  Every
 cell and point carries the 3DMF part index the spec gives it, so a pick or a
 highlight can name "face 12 of the TriMesh at 3/m5".
+
+What evaluation could not show faithfully is in ``Scene.findings``
+(:class:`~threedmf.model.findings.Finding` objects with the object's path).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from ..findings import Finding
 
 
 @dataclass
@@ -70,7 +75,6 @@ class LightItem:
     direction: tuple[float, float, float] | None = None
     position: tuple[float, float, float] | None = None
     attenuation: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    hot_angle: float = 0.0
     outer_angle: float = 0.0
     falloff: int = 0
     path: tuple[str, ...] = ()
@@ -99,12 +103,27 @@ class Scene:
     cameras: list[CameraItem] = field(default_factory=list)
     image_size: tuple[int, int] | None = None
     clear_color: tuple[float, float, float, float] | None = None  # a, r, g, b
-    notes: list[str] = field(default_factory=list)  # what could not be shown faithfully
+    findings: list[Finding] = field(default_factory=list)  # what could not be shown faithfully, with paths
+
+    @property
+    def notes(self) -> list[str]:
+        """The findings as one line each (``path: message``), for listings."""
+        return [f"{f.path}: {f.message}" if f.path else f.message for f in self.findings]
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
-        pts = [it.points for it in self.items if len(it.points)]
-        if not pts:
+        """(min, max) over every drawn point; points that are not finite are left out (evaluation reports them)."""
+        return points_bounds([it.points for it in self.items])
+
+
+def points_bounds(arrays: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray] | None:
+    """(min, max) over the finite rows of (n, 3) arrays, in one pass; None when there are none."""
+    arrays = [a for a in arrays if len(a)]
+    if not arrays:
+        return None
+    allpts = np.concatenate(arrays) if len(arrays) > 1 else arrays[0]
+    finite = np.isfinite(allpts).all(axis=1)
+    if not finite.all():
+        allpts = allpts[finite]
+        if not len(allpts):
             return None
-        lo = np.min([p.min(axis=0) for p in pts], axis=0)
-        hi = np.max([p.max(axis=0) for p in pts], axis=0)
-        return lo, hi
+    return allpts.min(axis=0), allpts.max(axis=0)

@@ -6,25 +6,60 @@ in a group apply to the objects after them; a geometry's own attribute set,
 then its face/vertex set lists and TriMesh attribute arrays, override what it
 inherits.  References are drawn at each place they occur, with the instance
 path (``.../r``) so that each instance can be picked on its own.
+
+These rules live here only.  Code that needs to know what the traversal does
+(the property panel's effective attributes, incremental re-evaluation) runs
+a :class:`Traversal` with :class:`Hooks` instead of restating them::
+
+    class Hooks:                                   # every method is optional
+        enter(node, path, state) -> bool           # about to take effect; False skips it (raise StopTraversal to end)
+        applied(node, path, state)                 # a transform, style, attribute set or shader changed ``state``
+        push(group, path, state) / pop(...)        # a group began / ended a scope of its own (not for Inline groups)
+        enter_hidden(group, path, state) -> bool   # walk a group that is not drawn (DoNotDraw, InfoGroup, unused IOProxy representations)?
+        drawn(item, node, path)                    # a DrawItem, LightItem or CameraItem was added to the scene
+
+    scene = walk(doc, MyHooks())                   # or Traversal(hooks).run(doc.roots)
+
+Evaluation is total: whatever a readable document holds, it returns a scene
+and raises nothing.  What it cannot draw faithfully becomes a
+:class:`~threedmf.model.findings.Finding` in ``Scene.findings`` with the
+object's path: parametric subdivision clipped to :data:`TRIANGLE_BUDGET`
+triangles per object, non-finite subdivision values, non-finite transforms
+(skipped), points that are not finite (their cells are not drawn and they are
+left out of the bounds), set lists and attribute arrays that name parts the
+object does not have, and anything that could not be tessellated.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
+from typing import Any, Iterator
 
 import numpy as np
 
+from ..findings import ERROR, INFO, WARNING, Finding
 from ..node import Node, Ref, UnknownNode
 from .drawitem import CameraItem, DrawItem, LightItem, Material, Scene
 from .pixels import PixelError, decode_bitmap, decode_image
-from .tessellate import TESSELLATORS, cap_pieces, trimesh_edges
+from .tessellate import TESSELLATORS, TRIANGLE_BUDGET, Piece, Subdivision, cap_pieces, trimesh_edges
 from .transforms import IDENTITY, MATRIX_OF, apply, apply_vectors
 
 INLINE, DO_NOT_DRAW, DO_NOT_PICK = 0x01, 0x02, 0x10
 ORDERED = ["transform", "style", "attribute-set", "shader", "geometry", "group"]
+MAX_DEPTH = 256  # nested groups and references deeper than this are not drawn (a cycle, or a hostile file)
+MAX_REF_DEPTH = 64
+
+Path = tuple  # of str steps, as in threedmf.model.paths
+
+__all__ = ["DO_NOT_DRAW", "DO_NOT_PICK", "Hooks", "INLINE", "ORDERED", "State", "StopTraversal", "TRIANGLE_BUDGET",
+           "Traversal", "attribute_entries", "attribute_layers", "attribute_value", "attributes_of", "deref", "evaluate",
+           "highlight_entries", "material_of", "own_attribute_sets", "resolve_set_list", "set_list_members", "walk"]
 
 
 @dataclass
 class State:
+    """What the objects met so far pass on to the ones after them (copied on a group's entry)."""
+
     matrix: np.ndarray = field(default_factory=lambda: IDENTITY.copy())
     attrs: dict = field(default_factory=dict)
     fill: int = 0
@@ -46,201 +81,315 @@ class State:
         return replace(self, matrix=self.matrix.copy(), attrs=dict(self.attrs))
 
 
+class StopTraversal(Exception):
+    """Raised by a hook to end the traversal at once (``run`` returns the scene made so far)."""
+
+
+class Hooks:
+    """Extension points of a :class:`Traversal`; the defaults change nothing (see the module docstring)."""
+
+    def enter(self, node: Node, path: Path, state: State) -> bool:
+        """Called for every object the traversal reaches (references too, before their target); False skips it."""
+        return True
+
+    def applied(self, node: Node, path: Path, state: State) -> None:
+        """``node`` (a transform, style, attribute set or shader) has just changed ``state``."""
+
+    def push(self, group: Node, path: Path, state: State) -> None:
+        """A group begins a scope of its own: ``state`` is the group's copy, dropped at :meth:`pop`."""
+
+    def pop(self, group: Node, path: Path, state: State) -> None:
+        """The group's scope ends; the state before :meth:`push` applies again."""
+
+    def enter_hidden(self, group: Node, path: Path, state: State) -> bool:
+        """Whether to walk a group that is not drawn; its members are then all walked, in the group's order."""
+        return False
+
+    def drawn(self, item: DrawItem | LightItem | CameraItem, node: Node, path: Path) -> None:
+        """``item`` was added to the scene for ``node``."""
+
+
+_NO_HOOKS = Hooks()
+
+
 def evaluate(doc) -> Scene:
-    scene = Scene()
-    _Evaluator(scene).sequence(doc.roots, (), State(), top=True)
-    return scene
+    """The document's scene: what QuickDraw 3D would draw, as numpy draw items, with findings."""
+    return Traversal().run(doc.roots)
 
 
-class _Evaluator:
-    def __init__(self, scene: Scene):
-        self.scene = scene
+def walk(doc, hooks: Hooks, state: State | None = None) -> Scene:
+    """Traverse ``doc`` as :func:`evaluate` does, calling ``hooks`` along the way."""
+    return Traversal(hooks).run(doc.roots, state)
+
+
+class Traversal:
+    """One pass over objects in drawing order, building ``scene``.
+
+    ``run`` walks a top-level sequence; ``visit`` one object from a given state
+    (incremental evaluation evaluates one top-level object at a time).  The
+    scene may come prefilled with cameras and an image size seen earlier:
+    ScreenSpace subdivision measures pixels with them.
+    """
+
+    def __init__(self, hooks: Hooks | None = None, scene: Scene | None = None):
+        self.hooks = hooks or _NO_HOOKS
+        self.scene = scene if scene is not None else Scene()
         self.depth = 0
 
     # -- traversal -----------------------------------------------------------------------
-    def sequence(self, nodes: list[Node], scope: tuple, state: State, top: bool = False, members: bool = False) -> None:
-        for i, node in enumerate(nodes):
-            path = scope + ((f"m{i}",) if members else (str(i),) if top else (f"c{i}",))
-            self.node(node, path, state)
+    def run(self, roots: list[Node], state: State | None = None) -> Scene:
+        state = state if state is not None else State()
+        try:
+            for i, node in enumerate(roots):
+                self.visit(node, ("%d" % i,), state)
+        except StopTraversal:
+            pass
+        return self.scene
 
-    def node(self, node: Node, path: tuple, state: State) -> None:
+    def visit(self, node: Node, path: Path, state: State) -> None:
+        """What one object does: change the state, draw, or (a group) walk its members."""
+        if not self.hooks.enter(node, path, state):
+            return
         if isinstance(node, Ref):
-            if node.target is not None and self.depth < 64:
+            if node.target is not None and self.depth < MAX_REF_DEPTH:
                 self.depth += 1
-                self.node(node.target, path + ("r",), state)
-                self.depth -= 1
+                try:
+                    self.visit(node.target, path + ("r",), state)
+                finally:
+                    self.depth -= 1
             return
         if isinstance(node, UnknownNode) or node.type is None:
             return
-        cat = node.category
-        name = node.type.name
+        try:
+            self._dispatch(node, path, state)
+        except (StopTraversal, RecursionError):
+            raise
+        except Exception as exc:  # noqa: BLE001 - totality: one object's defect never stops the rest
+            self.finding(ERROR, node, path, f"could not be evaluated ({type(exc).__name__}: {exc})")
+
+    def _dispatch(self, node: Node, path: Path, state: State) -> None:
+        t = node.type
+        cat, name = t.category, t.name
         if node.members is not None:
             self.group(node, path, state)
-        elif cat == "transform":
-            if name == "Reset":
-                state.matrix = IDENTITY.copy()
-            elif name in MATRIX_OF:
-                state.matrix = MATRIX_OF[name](node.fields) @ state.matrix
+            return
+        if cat == "transform":
+            self.transform(node, path, state)
         elif cat == "style":
-            self.style(node, state)
+            if t.state is None:
+                return  # a style scene evaluation does not model (fog, anti-aliasing...)
+            apply_style(node, state)
         elif name == "AttributeSet":
             state.attrs.update(attributes_of(node))
         elif name == "TextureShader":
             state.shader = node
         elif cat == "shader":
-            state.illumination = {"LambertIllumination": "Lambert", "NULLIllumination": "NULL",
-                                  "NondirectionalIllumination": "Nondirectional"}.get(name, "Phong")
-        elif cat == "geometry":
-            self.geometry(node, path, state)
-        elif name == "ViewHints":
-            self.view_hints(node, path, state)
-        elif cat == "light":
-            self.light(node, path, state)
-        elif cat == "camera":
-            self.camera(node, path, state)
+            state.illumination = name[:-len("Illumination")] if name.endswith("Illumination") else "Phong"
+        elif cat in ("geometry", "light", "camera") or name == "ViewHints":
+            with np.errstate(all="ignore"):  # damaged numbers become findings, not warnings
+                if cat == "geometry":
+                    self.geometry(node, path, state)
+                elif cat == "light":
+                    self.light(node, path, state)
+                elif cat == "camera":
+                    self.camera(node, path, state)
+                else:
+                    self.view_hints(node, path, state)
+            return
+        else:
+            return
+        self.hooks.applied(node, path, state)
 
-    def group(self, group: Node, path: tuple, state: State) -> None:
+    def group(self, group: Node, path: Path, state: State) -> None:
         flags = 0
         for child in group.children:
             if child.type is not None and child.type.name == "DisplayGroupState":
-                flags = int(child.fields.get("traversal", 0))
-        if flags & DO_NOT_DRAW or group.type.name == "InfoGroup":
+                flags = _int(child.fields.get("traversal", 0))
+        hidden = bool(flags & DO_NOT_DRAW) or group.type.name == "InfoGroup"
+        if hidden and not self.hooks.enter_hidden(group, path, state):
             return
-        inner = state if flags & INLINE else state.copy()
+        inline = bool(flags & INLINE)
+        inner = state if inline else state.copy()
         if flags & DO_NOT_PICK:
             inner.pickable = False
         members = list(enumerate(group.members))
         if group.type.name == "IOProxyDisplayGroup":
-            members = [(i, m) for i, m in members if not isinstance(m, UnknownNode)][:1]
+            shown = [(i, m) for i, m in members if not isinstance(m, UnknownNode)][:1]
+            if shown != members and not hidden and self.hooks.enter_hidden(group, path, state):
+                shown = members
+            members = shown
         elif group.type.name == "OrderedDisplayGroup":
             members.sort(key=lambda im: ORDERED.index(im[1].category) if im[1].category in ORDERED else len(ORDERED))
+        if not inline:
+            self.hooks.push(group, path, inner)
         self.depth += 1
-        if self.depth < 256:
-            for i, member in members:
-                self.node(member, path + (f"m{i}",), inner)
-        self.depth -= 1
+        try:
+            if self.depth < MAX_DEPTH:
+                for i, member in members:
+                    self.visit(member, path + ("m%d" % i,), inner)
+            else:
+                self.finding(WARNING, group, path, f"nested more than {MAX_DEPTH} deep; its members are not drawn")
+        finally:
+            self.depth -= 1
+            if not inline:
+                self.hooks.pop(group, path, inner)
 
-    def style(self, node: Node, state: State) -> None:
-        f = node.fields
+    def transform(self, node: Node, path: Path, state: State) -> None:
         name = node.type.name
-        if name == "FillStyle":
-            state.fill = int(f["fill"])
-        elif name == "BackfacingStyle":
-            state.backfacing = int(f["backfacing"])
-        elif name == "InterpolationStyle":
-            state.interpolation = int(f["interpolation"])
-        elif name == "OrientationStyle":
-            state.orientation = int(f["orientation"])
-        elif name == "SubdivisionStyle":
-            state.subdivision = (int(f["method"]), f.get("c1", 0), f.get("c2", 0))
-            state.subdivision_set = True
-        elif name == "PickIDStyle":
-            state.pick_id = int(f["id"])
-        elif name == "CastShadowsStyle":
-            state.cast_shadows = bool(f["castShadows"])
-        elif name == "ReceiveShadowsStyle":
-            state.receive_shadows = bool(f["receiveShadows"])
-        elif name == "PickPartsStyle":
-            state.pick_parts = int(f["parts"])
-        elif name == "HighlightStyle":
-            state.highlight = {}
-            for child in node.children:
-                target = _deref(child)
-                if target is not None and target.type is not None and target.type.name == "AttributeSet":
-                    state.highlight.update(attributes_of(target))
-                elif target is not None and target.category == "attribute":  # sloppy files: attributes directly
-                    state.highlight[target.type.name] = _attribute_value(target)
+        if name == "Reset":
+            state.matrix = IDENTITY.copy()
+            return
+        make = MATRIX_OF.get(name)
+        if make is None:
+            return
+        with np.errstate(all="ignore"):
+            m = make(node.fields)
+            if not np.all(np.isfinite(m)):
+                self.finding(WARNING, node, path, "its matrix is not finite; the transform is ignored")
+                return
+            combined = m @ state.matrix
+        if not np.all(np.isfinite(combined)):
+            self.finding(WARNING, node, path, "the accumulated transform overflows; the transform is ignored")
+            return
+        state.matrix = combined
+
+    def finding(self, severity: str, node: Node | None, path: Path, message: str) -> None:
+        what = node.type_name if node is not None else "object"
+        self.scene.findings.append(Finding(severity, f"{what}: {message}", "/".join(path)))
 
     # -- geometry ----------------------------------------------------------------------------
-    def geometry(self, node: Node, path: tuple, state: State) -> None:
+    def geometry(self, node: Node, path: Path, state: State) -> None:
         make = TESSELLATORS.get(node.type.name)
         if make is None or node.raw is not None:
-            self.scene.notes.append(f"{node.type_name} at {'/'.join(path)} is not drawn yet")
+            self.finding(INFO, node, path, "is not drawn yet")
             return
-        attrs = dict(state.attrs)
         lists: dict[str, Node] = {}
         caps = 0
         cap_sets: dict[str, dict] = {}
         arrays: list[Node] = []
         for child in node.children:
-            target = _deref(child)
+            target = deref(child)
             if target is None or target.type is None:
                 continue
             tname = target.type.name
-            if tname == "AttributeSet":
-                attrs.update(attributes_of(target))
-            elif tname in ("FaceAttributeSetList", "VertexAttributeSetList", "GeometryAttributeSetList"):
+            if tname in ("FaceAttributeSetList", "VertexAttributeSetList", "GeometryAttributeSetList", "MeshCorners", "MeshEdges"):
                 lists[tname] = target
             elif tname == "Caps":
-                caps = int(target.fields["caps"])
+                caps = _int(target.fields.get("caps", 0))
             elif tname in ("TopCapAttributeSet", "BottomCapAttributeSet", "FaceCapAttributeSet", "InteriorCapAttributeSet"):
-                inner = next((_deref(c) for c in target.children), None)
-                if inner is not None:
+                inner = next((deref(c) for c in target.children), None)
+                if inner is not None and inner.type is not None:
                     cap_sets[tname[:-len("CapAttributeSet")].lower()] = attributes_of(inner)
             elif tname == "AttributeArray":
                 arrays.append(target)
-            elif tname in ("MeshCorners", "MeshEdges"):
-                lists[tname] = target
-        if state.highlight is not None and attrs.get("HighlightState"):
-            attrs.update(state.highlight)
-        subdivision = self.screen_space(state, node)
+        attrs = dict(state.attrs)
+        for _layer, _set_path, _shared, entries in attribute_layers(node, path, state):
+            attrs.update((name, value) for name, value, _where in entries)
+        sub = self.screen_space(state, node, path)
+        name = node.type.name
         try:
-            pieces = make(node, subdivision)
-            if node.type.name == "TriMesh" and state.fill == 1 and int(node.fields.get("numEdges", 0)):
-                pieces = [trimesh_edges(node)]  # edge fill draws the TriMesh's own edge list
-            if node.type.name in ("Cone", "Cylinder") and caps:
-                pieces += cap_pieces(node, subdivision, caps, node.type.name == "Cone")
-            if node.type.name == "Mesh" and state.fill == 1 and "MeshEdges" in lists:
-                pieces = [mesh_edges(node, lists["MeshEdges"])]  # edge fill draws the Mesh's own edge list
-        except (ValueError, IndexError, KeyError, TypeError) as exc:
-            self.scene.notes.append(f"{node.type_name} at {'/'.join(path)} could not be tessellated ({exc})")
+            with np.errstate(all="ignore"):
+                pieces = make(node, sub)
+                if name == "TriMesh" and state.fill == 1 and _int(node.fields.get("numEdges", 0)):
+                    pieces = [trimesh_edges(node)]  # edge fill draws the TriMesh's own edge list
+                if name in ("Cone", "Cylinder") and caps:
+                    pieces += cap_pieces(node, sub, caps, name == "Cone")
+                if name == "Mesh" and state.fill == 1 and "MeshEdges" in lists:
+                    pieces = [mesh_edges(node, lists["MeshEdges"])]  # edge fill draws the Mesh's own edge list
+        except (ValueError, IndexError, KeyError, TypeError, OverflowError, MemoryError) as exc:
+            self.finding(WARNING, node, path, f"could not be tessellated ({type(exc).__name__}: {exc})")
             return
+        for note in sub.notes:
+            self.finding(WARNING, node, path, note)
         for piece in pieces:
             own = dict(attrs)
             if piece.role != "face" or "face" in cap_sets:
                 own.update(cap_sets.get(piece.role, {}))
             item = self.item(node, path, piece, own, state)
             if piece.role == "face":
-                self.apply_part_attributes(item, lists, arrays, own, state.matrix)
+                self.apply_part_attributes(item, lists, arrays, own, state.matrix, node, path)
                 if "MeshEdges" in lists and item.kind == "lines":
                     _edge_colors(item, lists["MeshEdges"], own)
                 if "MeshCorners" in lists and item.kind == "triangles":
                     apply_corners(item, lists["MeshCorners"], state.matrix)
-                if node.type.name == "TriMesh" and item.kind == "triangles" and int(node.fields.get("numEdges", 0)):
-                    item.edge_list = np.asarray(node.fields["edges"], np.int64).reshape(-1, 4)[:, :2]
-            if node.type.name in ("Marker", "PixmapMarker"):
+                if name == "TriMesh" and item.kind == "triangles" and _int(node.fields.get("numEdges", 0)):
+                    edges = np.asarray(node.fields["edges"], np.int64)
+                    if edges.size % 4 == 0:
+                        item.edge_list = edges.reshape(-1, 4)[:, :2]
+            if name in ("Marker", "PixmapMarker"):
                 self.marker_image(node, item, path)
+            if not self.sane(item, node, path):
+                continue
             self.scene.items.append(item)
+            self.hooks.drawn(item, node, path)
 
-    def screen_space(self, state: State, node: Node) -> tuple:
-        """ScreenSpace subdivision (c1 = longest edge in pixels) as a world length, from the file's camera.
+    def sane(self, item: DrawItem, node: Node, path: Path) -> bool:
+        """Drop cells that name points the object does not have or points that are not finite (reported).
+
+        Points that are not finite stay in the arrays (part numbering) but get a
+        finite stand-in, so no bounds, fit or pick ever sees them; an item with no
+        finite point is not drawn at all.
+        """
+        n = len(item.points)
+        if n == 0 and not len(item.cells):
+            return True
+        cells = item.cells.reshape(len(item.cells), -1) if len(item.cells) else item.cells.reshape(0, 1)
+        in_range = ((cells >= 0) & (cells < n)).all(axis=1)
+        good = np.isfinite(item.points).all(axis=1) if n else np.ones(0, bool)
+        all_good = bool(good.all())
+        if in_range.all() and all_good:
+            return True
+        if n and not good.any():
+            self.finding(WARNING, node, path, f"none of its {n} points is finite; it is not drawn")
+            return False
+        keep = in_range.copy()
+        keep[in_range] = good[cells[in_range]].all(axis=1)
+        if not in_range.all():
+            self.finding(WARNING, node, path, f"{int((~in_range).sum())} of its cells name points it does not have; "
+                                              "they are not drawn")
+        if not all_good:
+            self.finding(WARNING, node, path, f"{int((~good).sum())} of its {n} points are not finite; the cells using "
+                                              "them are not drawn and they are left out of the bounds")
+            points = item.points.copy()
+            points[~good] = points[good][0] if good.any() else 0.0
+            item.points = points
+        for name in ("cells", "cell_parts", "cell_colors", "cell_opacity"):
+            values = getattr(item, name)
+            if values is not None and len(values) == len(keep):
+                setattr(item, name, values[keep])
+        return True
+
+    def screen_space(self, state: State, node: Node, path: Path) -> Subdivision:
+        """The subdivision to tessellate with; ScreenSpace (c1 = longest edge in pixels) becomes a world length.
 
         Uses the first camera seen so far and the object's distance from it; with no camera yet the
         style is left to the tessellator's display default.
         """
         method, c1, c2 = state.subdivision
-        if method != 2 or not state.subdivision_set or not self.scene.cameras or not c1:
-            return state.subdivision
+        sub = Subdivision(_int(method), _num(c1), _num(c2))
+        if sub.method != 2 or not state.subdivision_set or not self.scene.cameras or not sub.c1:
+            return sub
         cam = self.scene.cameras[0]
         height_px = (self.scene.image_size or (800, 600))[1]
-        if cam.ortho is not None:
-            world_per_px = abs(cam.ortho[1] - cam.ortho[3]) / max(height_px, 1)
-        else:
-            origin = np.asarray(node.fields.get("origin", node.fields.get("location", (0.0, 0.0, 0.0))), np.float64)
-            where = apply(state.matrix, origin[None])[0]
-            distance = max(float(np.linalg.norm(where - np.asarray(cam.location))), cam.hither)
-            world_per_px = 2 * distance * np.tan(cam.field_of_view / 2) / max(height_px, 1)
-        return (1, float(c1) * world_per_px, 0)
+        with np.errstate(all="ignore"):
+            if cam.ortho is not None:
+                world_per_px = abs(cam.ortho[1] - cam.ortho[3]) / max(height_px, 1)
+            else:
+                origin = np.asarray(node.fields.get("origin", node.fields.get("location", (0.0, 0.0, 0.0))), np.float64)
+                where = apply(state.matrix, origin.reshape(1, 3))[0]
+                distance = max(float(np.linalg.norm(where - np.asarray(cam.location))), cam.hither)
+                world_per_px = 2 * distance * np.tan(cam.field_of_view / 2) / max(height_px, 1)
+        return Subdivision(1, float(sub.c1) * float(world_per_px), 0)
 
-    def marker_image(self, node: Node, item: DrawItem, path: tuple) -> None:
+    def marker_image(self, node: Node, item: DrawItem, path: Path) -> None:
         try:
             item.image = decode_bitmap(node, item.material.diffuse) if node.type.name == "Marker" else decode_image(node)
-        except (PixelError, KeyError, ValueError) as exc:
-            self.scene.notes.append(f"{node.type_name} at {'/'.join(path)}: image not shown ({exc})")
+        except (PixelError, KeyError, ValueError, MemoryError) as exc:
+            self.finding(INFO, node, path, f"image not shown ({exc})")
             return
-        item.image_offset = (int(node.fields.get("xOffset", 0)), int(node.fields.get("yOffset", 0)))
+        item.image_offset = (_int(node.fields.get("xOffset", 0)), _int(node.fields.get("yOffset", 0)))
 
-    def item(self, node: Node, path: tuple, piece, attrs: dict, state: State) -> DrawItem:
+    def item(self, node: Node, path: Path, piece: Piece, attrs: dict, state: State) -> DrawItem:
         points = apply(state.matrix, piece.points)
         normals = None
         if piece.normals is not None:
@@ -248,8 +397,7 @@ class _Evaluator:
         shader = attrs.get("TextureShader", state.shader)
         texture, uv_transform, wrap = _texture_of(shader)
         if shader is not None and texture is None:
-            self.scene.notes.append(f"{node.type_name} at {'/'.join(path)}: its texture cannot be shown "
-                                    "(compressed, mipmapped or unreadable); drawn untextured")
+            self.finding(INFO, node, path, "its texture cannot be shown (compressed, mipmapped or unreadable); drawn untextured")
         cells = piece.cells
         mirrored = np.linalg.det(state.matrix[:3, :3]) < 0
         if piece.kind == "triangles" and (state.orientation == 1) != bool(mirrored):
@@ -262,18 +410,24 @@ class _Evaluator:
             highlighted=bool(attrs.get("HighlightState")), pick_id=state.pick_id, pick_parts=state.pick_parts,
             pickable=state.pickable, cast_shadows=state.cast_shadows, receive_shadows=state.receive_shadows)
 
-    def apply_part_attributes(self, item: DrawItem, lists: dict, arrays: list, base: dict, matrix: np.ndarray) -> None:
-        """Face/vertex set lists and TriMesh attribute arrays become per-cell and per-point colours."""
+    def apply_part_attributes(self, item: DrawItem, lists: dict, arrays: list, base: dict, matrix: np.ndarray,
+                              node: Node | None = None, path: Path = ()) -> None:
+        """Face/vertex set lists and TriMesh attribute arrays become per-cell and per-point colours.
+
+        Parts a list or array names that the drawn object does not have are reported and ignored.
+        """
         diffuse = np.asarray(base.get("DiffuseColor", (1.0, 1.0, 1.0)), np.float64)
+        n_cells = int(item.cell_parts.max(initial=-1)) + 1
+        n_points = int(item.point_parts.max(initial=-1)) + 1
         face_list = lists.get("FaceAttributeSetList") or lists.get("GeometryAttributeSetList")
         if face_list is not None:
-            sets = resolve_set_list(face_list)
+            sets = self._sets_within(resolve_set_list(face_list), n_cells, face_list, path, "faces")
             colors = _colors_for(sets, item.cell_parts, diffuse)
             if colors is not None:
                 item.cell_colors = colors
         vertex_list = lists.get("VertexAttributeSetList")
         if vertex_list is not None:
-            sets = resolve_set_list(vertex_list)
+            sets = self._sets_within(resolve_set_list(vertex_list), n_points, vertex_list, path, "vertices")
             colors = _colors_for(sets, item.point_parts, diffuse)
             if colors is not None:
                 item.point_colors = colors
@@ -283,56 +437,86 @@ class _Evaluator:
         uv_kind = 0
         for arr in arrays:
             f = arr.fields
-            kind, pos = int(f["attributeType"]), int(f["positionOfArray"])
-            values = np.asarray(f["values"], np.float64)
+            kind, pos = _int(f.get("attributeType", 0)), _int(f.get("positionOfArray", 0))
+            width = {5: 3, 8: 3, 3: 3, 1: 2, 2: 2}.get(kind)
+            if width is None:
+                continue
+            values = np.asarray(f.get("values", ()), np.float64).reshape(-1)
+            if values.size % width:
+                self.finding(WARNING, arr, path, f"{values.size} values do not make rows of {width}; ignored")
+                continue
+            rows = values.reshape(-1, width)
             if pos == 1 and item.kind == "lines" and kind == 5:  # edge colours of an edge-filled TriMesh
-                item.cell_colors = values.reshape(-1, 3)[item.cell_parts]
+                parts = item.cell_parts
             elif pos == 0 and item.kind != "triangles":
                 continue
-            elif kind == 5 and pos == 0:
-                item.cell_colors = values.reshape(-1, 3)[item.cell_parts]
-            elif kind == 5 and pos == 2:
-                item.point_colors = values.reshape(-1, 3)[np.maximum(item.point_parts, 0)]
+            elif pos == 0 and kind in (5, 8):
+                parts = item.cell_parts
+            elif pos == 2 and kind in (5, 8, 3, 1, 2):
+                parts = np.maximum(item.point_parts, 0)
+            else:
+                continue
+            if len(parts) and (int(parts.max()) >= len(rows) or int(parts.min()) < 0):
+                self.finding(WARNING, arr, path, f"holds {len(rows)} entries but the object has {int(parts.max()) + 1} "
+                                                 f"{'faces' if parts is item.cell_parts else 'points'}; ignored")
+                continue
+            if pos == 1 or (kind == 5 and pos == 0):
+                item.cell_colors = rows[parts]
+            elif kind == 5:
+                item.point_colors = rows[parts]
             elif kind == 8 and pos == 0:
-                item.cell_opacity = values.reshape(-1, 3).mean(axis=1)[item.cell_parts]
-            elif kind == 8 and pos == 2:
-                item.point_opacity = values.reshape(-1, 3).mean(axis=1)[np.maximum(item.point_parts, 0)]
-            elif kind == 3 and pos == 2:
-                item.normals = apply_vectors(matrix, values.reshape(-1, 3))[np.maximum(item.point_parts, 0)]
-            elif kind in (1, 2) and pos == 2 and kind >= uv_kind:  # ShadingUV wins over SurfaceUV
-                item.uvs = values.reshape(-1, 2)[np.maximum(item.point_parts, 0)]
+                item.cell_opacity = rows.mean(axis=1)[parts]
+            elif kind == 8:
+                item.point_opacity = rows.mean(axis=1)[parts]
+            elif kind == 3:
+                item.normals = apply_vectors(matrix, rows)[parts]
+            elif kind >= uv_kind:  # ShadingUV wins over SurfaceUV
+                item.uvs = rows[parts]
                 uv_kind = kind
 
+    def _sets_within(self, sets: dict[int, dict], size: int, list_node: Node, path: Path, what: str) -> dict[int, dict]:
+        beyond = [k for k in sets if k >= size or k < 0]
+        if not beyond:
+            return sets
+        self.finding(WARNING, list_node, path, f"names {what} up to {max(beyond)} but the object has {size}; "
+                                               f"{len(beyond)} entries ignored")
+        return {k: v for k, v in sets.items() if 0 <= k < size}
+
     # -- view hints, lights, cameras ---------------------------------------------------------------
-    def view_hints(self, node: Node, path: tuple, state: State) -> None:
+    def view_hints(self, node: Node, path: Path, state: State) -> None:
         for i, child in enumerate(node.children):
-            target = _deref(child)
+            target = deref(child)
             if target is None or target.type is None:
                 continue
-            cpath = path + (f"c{i}",)
+            cpath = path + ("c%d" % i,)
             name = target.type.name
-            if name == "ImageDimensions":
-                self.scene.image_size = (int(target["width"]), int(target["height"]))
-            elif name == "ImageClearColor":
-                c = target["color"]
-                self.scene.clear_color = tuple(c) if len(c) == 4 else (1.0, *c)
-            elif target.category == "light":
-                self.light(target, cpath, state)
-            elif target.type.name == "LightGroup":
-                for j, member in enumerate(target.members or []):
-                    m = _deref(member)
-                    if m is not None and m.category == "light":
-                        self.light(m, cpath + (f"m{j}",), state)
-            elif target.category == "camera":
-                self.camera(target, cpath, state)
+            try:
+                if name == "ImageDimensions":
+                    self.scene.image_size = (max(_int(target["width"]), 0), max(_int(target["height"]), 0))
+                elif name == "ImageClearColor":
+                    c = target["color"]
+                    self.scene.clear_color = tuple(c) if len(c) == 4 else (1.0, *c)
+                elif target.category == "light":
+                    self.light(target, cpath, state)
+                elif target.type.name == "LightGroup":
+                    for j, member in enumerate(target.members or []):
+                        m = deref(member)
+                        if m is not None and m.category == "light":
+                            self.light(m, cpath + ("m%d" % j,), state)
+                elif target.category == "camera":
+                    self.camera(target, cpath, state)
+            except (StopTraversal, RecursionError):
+                raise
+            except Exception as exc:  # noqa: BLE001 - totality
+                self.finding(ERROR, target, cpath, f"could not be evaluated ({type(exc).__name__}: {exc})")
 
-    def light(self, node: Node, path: tuple, state: State) -> None:
+    def light(self, node: Node, path: Path, state: State) -> None:
         f = node.fields
         data = next((c for c in node.children if c.type is not None and c.type.name == "LightData"), None)
         on, brightness, color = True, 1.0, (1.0, 1.0, 1.0)
         if data is not None:
             on, brightness, color = bool(data["isOn"]), float(data["brightness"]), tuple(data["color"])
-        kind = {"AmbientLight": "ambient", "DirectionalLight": "directional", "PointLight": "point", "SpotLight": "spot"}[node.type.name]
+        kind = node.type.name[:-len("Light")].lower()  # AmbientLight -> ambient ...
         item = LightItem(kind, color, brightness, on, path=path)
         m = state.matrix
         if "direction" in f:
@@ -340,21 +524,22 @@ class _Evaluator:
         if "orientation" in f and node.type.name == "SpotLight":
             item.direction = tuple((np.asarray(f["orientation"], np.float64) @ m[:3, :3]).tolist())
         if "location" in f:
-            item.position = tuple(apply(m, np.array([f["location"]]))[0].tolist())
+            item.position = tuple(apply(m, np.array([f["location"]], np.float64))[0].tolist())
         if "attenuation" in f:
-            item.attenuation = [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)][min(int(f["attenuation"]), 2)]
+            item.attenuation = [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)][min(max(_int(f["attenuation"]), 0), 2)]
         elif "attenuationC0" in f:
             item.attenuation = (f["attenuationC0"], f["attenuationC1"], f["attenuationC2"])
         if node.type.name == "SpotLight":
-            item.hot_angle, item.outer_angle, item.falloff = f["hotAngle"], f["outerAngle"], int(f["fallOff"])
+            item.outer_angle, item.falloff = f["outerAngle"], _int(f["fallOff"])
         self.scene.lights.append(item)
+        self.hooks.drawn(item, node, path)
 
-    def camera(self, node: Node, path: tuple, state: State) -> None:
+    def camera(self, node: Node, path: Path, state: State) -> None:
         f = node.fields
         cam = CameraItem({"OrthographicCamera": "orthographic", "ViewPlaneCamera": "viewplane"}.get(node.type.name, "perspective"),
                          path=path)
         for child in node.children:
-            c = _deref(child)
+            c = deref(child)
             if c is None or c.type is None:
                 continue
             if c.type.name == "CameraPlacement":
@@ -374,32 +559,126 @@ class _Evaluator:
             cam.center = (float(f["centerXOnViewPlane"]) / max(float(f["halfWidthAtViewPlane"]), 1e-9),
                           float(f["centerYOnViewPlane"]) / max(float(f["halfHeightAtViewPlane"]), 1e-9))
         self.scene.cameras.append(cam)
+        self.hooks.drawn(cam, node, path)
+
+
+# -- styles ---------------------------------------------------------------------------------------
+
+def apply_style(node: Node, state: State) -> None:
+    """What a style does to the state, by the entry its catalogue type names (``ObjectType.state``)."""
+    key = node.type.state
+    f = node.fields
+    if key == "subdivision":
+        state.subdivision = (_int(f.get("method", 0)), _num(f.get("c1", 0)), _num(f.get("c2", 0)))
+        state.subdivision_set = True
+    elif key == "highlight":
+        state.highlight = {name: value for name, value, _where in highlight_entries(node, ())}
+    else:
+        spec = next(iter(node.type.all_fields.values()), None)
+        if spec is None:
+            return
+        value = f.get(spec.name, spec.default)
+        setattr(state, key, bool(value) if spec.enum == "Boolean" else _int(value))
+
+
+def _int(value: Any) -> int:
+    """An integer field value, whatever an edit or a damaged file put there (non-finite numbers give 0)."""
+    try:
+        return int(value)
+    except (TypeError, ValueError, OverflowError):
+        return 0
+
+
+def _num(value: Any) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):
+        return 0.0
 
 
 # -- attributes ---------------------------------------------------------------------------------
 
-def _deref(node: Node | None) -> Node | None:
+def deref(node: Node | None) -> Node | None:
     """A reference stands for its target wherever an object may appear."""
     return node.target if isinstance(node, Ref) else node
 
 
-def _attribute_value(node: Node):
+def attribute_value(node: Node):
+    """The value an attribute object contributes: its one field, or the tuple of its fields."""
     f = node.fields
     return next(iter(f.values())) if len(f) == 1 else tuple(f.values())
 
 
-def attributes_of(attr_set: Node) -> dict:
-    """Attribute type name -> value for the children of an AttributeSet (a TextureShader child is its surface shader)."""
-    out = {}
-    for child in attr_set.children:
-        target = _deref(child)
+def attribute_entries(attr_set: Node, set_path: Path) -> list[tuple[str, Any, Path]]:
+    """(type name, value, path of the attribute object) for each attribute of an AttributeSet, in order (later wins).
+
+    A TextureShader child is the set's surface shader.
+    """
+    out = []
+    for i, child in enumerate(attr_set.children):
+        target = deref(child)
         if target is None or target.type is None:
             continue
+        where = set_path + ("c%d" % i,) + (("r",) if isinstance(child, Ref) else ())
         if target.category == "attribute":
-            out[target.type.name] = _attribute_value(target)
+            out.append((target.type.name, attribute_value(target), where))
         elif target.type.name == "TextureShader":
-            out["TextureShader"] = target
+            out.append(("TextureShader", target, where))
     return out
+
+
+def attributes_of(attr_set: Node) -> dict:
+    """Attribute type name -> value for the children of an AttributeSet (a TextureShader child is its surface shader)."""
+    return {name: value for name, value, _where in attribute_entries(attr_set, ())}
+
+
+def highlight_entries(style: Node, style_path: Path) -> list[tuple[str, Any, Path]]:
+    """The attributes a HighlightStyle gives highlighted geometry, with their paths (later wins).
+
+    Its AttributeSet children count; sloppy files put attributes directly in it, which count too.
+    """
+    out = []
+    for i, child in enumerate(style.children):
+        target = deref(child)
+        if target is None or target.type is None:
+            continue
+        cpath = style_path + ("c%d" % i,) + (("r",) if isinstance(child, Ref) else ())
+        if target.type.name == "AttributeSet":
+            out.extend(attribute_entries(target, cpath))
+        elif target.category == "attribute":
+            out.append((target.type.name, attribute_value(target), cpath))
+    return out
+
+
+def own_attribute_sets(node: Node, path: Path) -> list[tuple[Path, Node, bool]]:
+    """(path, AttributeSet, reached through a reference) for each AttributeSet child of a geometry, in order."""
+    base = path + (("r",) if isinstance(node, Ref) else ())
+    target = deref(node)
+    out = []
+    for i, child in enumerate(target.children if target is not None else ()):
+        inner = deref(child)
+        if inner is not None and inner.type is not None and inner.type.name == "AttributeSet":
+            shared = isinstance(child, Ref)
+            out.append((base + ("c%d" % i,) + (("r",) if shared else ()), inner, shared))
+    return out
+
+
+def attribute_layers(node: Node, path: Path, state: State) -> Iterator[tuple[str, Path | None, bool, list]]:
+    """What a geometry's surface attributes are combined from on top of ``state.attrs``, in the order they apply.
+
+    Yields ``(layer, set path, shared, entries)``: each own AttributeSet (``"here"``), then,
+    when the result is highlighted (HighlightState true) and a HighlightStyle is in scope,
+    its attributes (``"highlight"``; their paths are relative to the style).
+    """
+    highlighted = bool(state.attrs.get("HighlightState"))
+    for set_path, set_node, shared in own_attribute_sets(node, path):
+        entries = attribute_entries(set_node, set_path)
+        for name, value, _where in entries:
+            if name == "HighlightState":
+                highlighted = bool(value)
+        yield "here", set_path, shared, entries
+    if state.highlight is not None and highlighted:
+        yield "highlight", None, False, [(name, value, None) for name, value in state.highlight.items()]
 
 
 def material_of(attrs: dict, illumination: str) -> Material:
@@ -417,27 +696,35 @@ def material_of(attrs: dict, illumination: str) -> Material:
 
 def resolve_set_list(node: Node) -> dict[int, dict]:
     """Element index -> attributes, following Include/Exclude packing (§4.6)."""
+    members = set_list_members(node)
+    if not members:
+        return {}
     sets = []
     for child in node.children:
-        target = _deref(child)
+        target = deref(child)
         sets.append(attributes_of(target) if target is not None and target.type is not None else {})
-    return {element: sets[k] for element, k in set_list_members(node).items()}
+    return {element: sets[k] for element, k in members.items()}
 
 
 def set_list_members(node: Node) -> dict[int, int]:
-    """Element index (face, vertex...) -> position of its attribute set among the set list's children."""
+    """Element index (face, vertex...) -> position of its attribute set among the set list's children.
+
+    Only as many elements as the list has attribute sets are worked out, so a list that
+    claims 4294967295 objects costs no more than one that claims the truth.
+    """
     f = node.fields
-    n, packing = int(f["nObjects"]), int(f["packing"])
-    indices = [int(i) for i in np.asarray(f["indices"]).tolist()]
+    n, packing = max(_int(f.get("nObjects", 0)), 0), _int(f.get("packing", 1))
+    indices = np.asarray(f.get("indices", ()), np.int64).reshape(-1)
     count = len(node.children)
-    if packing == 0:
-        chosen = indices if indices or count != n else list(range(n))
-    elif packing == 1:
-        excluded = set(indices)
-        chosen = [i for i in range(n) if i not in excluded]
+    if packing == 0:  # Include: the listed elements have sets, in order
+        chosen = indices[:count] if len(indices) or count != n else np.arange(min(n, count))
+    elif packing == 1:  # Exclude: every element but the listed ones, in order
+        excluded = np.unique(indices[(indices >= 0) & (indices < n)])
+        candidates = np.arange(min(n, count + len(excluded)), dtype=np.int64)
+        chosen = candidates[~np.isin(candidates, excluded)][:count]
     else:
         return {}
-    return {element: k for k, element in enumerate(chosen[:count])}
+    return {int(element): k for k, element in enumerate(chosen.tolist())}
 
 
 def _colors_for(sets: dict[int, dict], parts: np.ndarray, default: np.ndarray) -> np.ndarray | None:
@@ -467,23 +754,22 @@ def _texture_of(shader: Node | None):
         return None, None, (0, 0)
     texture, uv, wrap = None, None, (0, 0)
     for child in shader.children:
-        target = _deref(child)
+        target = deref(child)
         if target is None or target.type is None:
             continue
         if target.category == "texture":
             texture = target
         elif target.type.name == "ShaderUVTransform":
-            uv = np.asarray(target["matrix"], np.float64).reshape(3, 3)
+            m = np.asarray(target["matrix"], np.float64)
+            uv = m.reshape(3, 3) if m.size == 9 and np.all(np.isfinite(m)) else None
         elif target.type.name == "Shader":
-            wrap = (int(target["uBoundary"]), int(target["vBoundary"]))
+            wrap = (_int(target["uBoundary"]), _int(target["vBoundary"]))
     return texture, uv, wrap
 
 
-def mesh_edges(node: Node, edges_node: Node):
+def mesh_edges(node: Node, edges_node: Node) -> Piece:
     """A Mesh's MeshEdges as segments between its vertices, numbered as listed."""
-    from .tessellate import Piece
-
-    pts = np.asarray(node.fields["vertices"], np.float64)
+    pts = np.asarray(node.fields["vertices"], np.float64).reshape(-1, 3)
     pairs = np.asarray(edges_node.fields["edges"], np.int64).reshape(-1, 2)
     ok = np.all((pairs >= 0) & (pairs < len(pts)), axis=1)
     return Piece("lines", pts, pairs[ok], np.flatnonzero(ok), np.arange(len(pts)))
@@ -491,7 +777,7 @@ def mesh_edges(node: Node, edges_node: Node):
 
 def _edge_colors(item: DrawItem, edges_node: Node, base: dict) -> None:
     """One AttributeSet child per MeshEdges edge: its DiffuseColor colours that edge."""
-    sets = [attributes_of(_deref(c)) for c in edges_node.children if _deref(c) is not None and _deref(c).type is not None]
+    sets = [attributes_of(deref(c)) for c in edges_node.children if deref(c) is not None and deref(c).type is not None]
     if not any("DiffuseColor" in a for a in sets):
         return
     default = np.asarray(base.get("DiffuseColor", (1.0, 1.0, 1.0)), np.float64)
@@ -514,42 +800,62 @@ def apply_corners(item: DrawItem, corners: Node, matrix: np.ndarray) -> None:
     """MeshCorners: a vertex as used by the listed faces gets its own attributes (a crease normal, a colour).
 
     Such a corner becomes a point of its own, so the faces around a crease no
-    longer share one averaged normal.
+    longer share one averaged normal.  When two corners claim the same face and
+    vertex, the first one listed wins.  All corners are matched at once (one
+    sort), so a mesh with many corners costs about as much as one with a few.
     """
     rag = corners.fields["corners"]
     sets = []
     for child in corners.children:
-        target = _deref(child)
+        target = deref(child)
         sets.append(attributes_of(target) if target is not None and target.type is not None else {})
     if not any("Normal" in a or "DiffuseColor" in a for a in sets):
         return
-    normals = item.normals if item.normals is not None else vertex_normals(item.points, item.cells)
-    colors = item.point_colors
-    cells = item.cells.copy()
-    points, new_normals, new_colors, parts = [item.points], [normals], [colors] if colors is not None else None, [item.point_parts]
-    next_index = len(item.points)
     vertex_of = np.asarray(rag.heads["vertexIndex"], np.int64)
-    offsets = rag.offsets
-    vertex_rows = item.point_parts  # mesh points are the mesh vertices, in order
-    for c, vertex in enumerate(vertex_of.tolist()):
-        attrs = sets[c] if c < len(sets) else {}
-        faces = np.asarray(rag.values[offsets[c]:offsets[c + 1]], np.int64)
-        where = np.isin(item.cell_parts, faces)[:, None] & (cells == vertex)
-        if not where.any() or vertex >= len(vertex_rows):
-            continue
-        cells[where] = next_index
-        next_index += 1
-        points.append(item.points[vertex][None])
-        n = np.asarray(attrs["Normal"], np.float64)[None] if "Normal" in attrs else None
-        new_normals.append(apply_vectors(matrix, n) if n is not None else normals[vertex][None])
-        if new_colors is not None:
-            new_colors.append(np.asarray(attrs.get("DiffuseColor", colors[vertex]), np.float64)[None])
-        parts.append(np.array([vertex]))
+    counts = np.diff(np.asarray(rag.offsets, np.int64))
+    faces = np.asarray(rag.values, np.int64)
+    n_points = len(item.points)
+    if not len(vertex_of) or not len(item.cells) or len(counts) != len(vertex_of) or counts.sum() != len(faces):
+        return
+    corner_of_pair = np.repeat(np.arange(len(vertex_of)), counts)
+    vertex_of_pair = vertex_of[corner_of_pair]
+    ok = (vertex_of_pair >= 0) & (vertex_of_pair < n_points) & (faces >= 0)
+    corner_of_pair, vertex_of_pair, faces = corner_of_pair[ok], vertex_of_pair[ok], faces[ok]
+    if not len(faces):
+        return
+    span = np.int64(n_points + 1)
+    pair_keys = faces * span + vertex_of_pair
+    order = np.argsort(pair_keys, kind="stable")  # first listed corner first among equal keys
+    sorted_keys = pair_keys[order]
+    cells = item.cells.copy()
+    cell_keys = item.cell_parts[:, None].astype(np.int64) * span + cells
+    at = np.searchsorted(sorted_keys, cell_keys)
+    hit = (at < len(sorted_keys)) & (sorted_keys[np.minimum(at, len(sorted_keys) - 1)] == cell_keys)
+    if not hit.any():
+        return
+    corner_at = np.full(cells.shape, -1, np.int64)
+    corner_at[hit] = corner_of_pair[order[at[hit]]]
+    used = np.unique(corner_at[hit])  # corners that claim at least one drawn triangle corner, in listed order
+    new_index = np.full(len(vertex_of), -1, np.int64)
+    new_index[used] = n_points + np.arange(len(used))
+    cells[hit] = new_index[corner_at[hit]]
+    normals = item.normals if item.normals is not None else vertex_normals(item.points, item.cells)
+    base_vertex = vertex_of[used]
+    corner_normals = normals[base_vertex].copy()
+    has_normal = [k for k, c in enumerate(used.tolist()) if c < len(sets) and "Normal" in sets[c]]
+    if has_normal:
+        given = np.array([sets[used[k]]["Normal"] for k in has_normal], np.float64).reshape(-1, 3)
+        corner_normals[has_normal] = apply_vectors(matrix, given)
     item.cells = cells
-    item.points = np.concatenate(points)
-    item.normals = np.concatenate(new_normals)
-    item.point_parts = np.concatenate(parts)
-    if new_colors is not None:
-        item.point_colors = np.concatenate(new_colors)
+    item.points = np.concatenate([item.points, item.points[base_vertex]])
+    item.normals = np.concatenate([normals, corner_normals])
+    vertex_rows = len(item.point_parts)
+    item.point_parts = np.concatenate([item.point_parts, base_vertex])
+    if item.point_colors is not None:
+        colors = item.point_colors[base_vertex].copy()
+        for k, c in enumerate(used.tolist()):
+            if c < len(sets) and "DiffuseColor" in sets[c]:
+                colors[k] = sets[c]["DiffuseColor"]
+        item.point_colors = np.concatenate([item.point_colors, colors])
     if item.uvs is not None:
-        item.uvs = item.uvs[np.maximum(item.point_parts, 0)] if len(item.uvs) == len(vertex_rows) else None
+        item.uvs = item.uvs[np.maximum(item.point_parts, 0)] if len(item.uvs) == vertex_rows else None

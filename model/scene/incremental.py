@@ -14,6 +14,10 @@ about as much as in a file of one.
 Structure changes, a different document, and references (which can draw a
 changed object from anywhere) fall back to a full evaluation, which is
 always correct.
+
+Each top-level object is evaluated by the public
+:class:`~threedmf.model.scene.evaluate.Traversal` (its ``visit``, from the
+remembered state), so the drawing rules are the evaluator's own.
 """
 from __future__ import annotations
 
@@ -24,7 +28,7 @@ import numpy as np
 from ..compare import values_equal
 from ..node import Node, Ref
 from .drawitem import Scene
-from .evaluate import State, _Evaluator
+from .evaluate import State, Traversal
 
 
 @dataclass
@@ -35,7 +39,7 @@ class _Root:
     items: list = field(default_factory=list)
     lights: list = field(default_factory=list)
     cameras: list = field(default_factory=list)
-    notes: list = field(default_factory=list)
+    findings: list = field(default_factory=list)
     image_size: tuple | None = None
     clear_color: tuple | None = None
     has_refs: bool = False
@@ -105,7 +109,7 @@ class SceneCache:
             scene.items.extend(root.items)
             scene.lights.extend(root.lights)
             scene.cameras.extend(root.cameras)
-            scene.notes.extend(root.notes)
+            scene.findings.extend(root.findings)
             if root.image_size is not None:
                 scene.image_size = root.image_size
             if root.clear_color is not None:
@@ -132,10 +136,10 @@ def _evaluate_root(node, index: int, before: State, context: _Context) -> _Root:
     prior_cameras, prior_size = context.cameras, context.image_size
     scene = Scene(cameras=list(prior_cameras), image_size=prior_size)
     state = before.copy()
-    _Evaluator(scene).node(node, (str(index),), state)
+    Traversal(scene=scene).visit(node, (str(index),), state)
     own_size = scene.image_size if scene.image_size != prior_size else None
     return _Root(node, before.copy(), state, scene.items, scene.lights, scene.cameras[len(prior_cameras):],
-                 scene.notes, own_size, scene.clear_color, has_refs=_has_refs(node))
+                 scene.findings, own_size, scene.clear_color, has_refs=_has_refs(node))
 
 
 def _same_view(a: _Root, b: _Root) -> bool:

@@ -6,18 +6,70 @@ segments of a PolyLine, the six faces of a Box ...), so attribute set lists and
 picking can address them.  Parametric objects are subdivided as the
 SubdivisionStyle in scope asks (Constant c1 × c2; other methods use a density
 suited to on-screen display).
+
+Tessellation is bounded: a parametric object gets at most
+:data:`TRIANGLE_BUDGET` triangles (or segments), whatever subdivision its
+style asks for; non-finite subdivision values fall back to the display
+density; polygons with holes are ear-clipped only up to
+:data:`EAR_CLIP_VERTICES` vertices (larger ones are fanned without their
+holes); NURBS above order :data:`MAX_NURB_ORDER` are not drawn.  Each such
+decision is written to ``Subdivision.notes`` for the evaluator to report.
 """
 from __future__ import annotations
 
 import math
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from ..node import Node
 from ..values import Ragged
+
+
+TRIANGLE_BUDGET = 1 << 20  # generated triangles (or segments) per parametric object
+EAR_CLIP_VERTICES = 512  # larger faces with holes are fanned (ear clipping is quadratic or worse)
+EAR_CLIP_WORK = 1 << 20  # squared vertex counts ear-clipped per object before the rest is fanned
+MAX_NURB_ORDER = 16  # QuickDraw 3D's limit on NURB order (degree + 1)
+
+
+@dataclass
+class Subdivision:
+    """The SubdivisionStyle in scope plus the limits of one object's tessellation.
+
+    ``notes`` collects what the tessellator had to decide (clipped subdivision,
+    holes left out); the evaluator turns each into a finding.  Unpacks like the
+    ``(method, c1, c2)`` tuple it replaces.
+    """
+
+    method: int = 2
+    c1: float = 20.0
+    c2: float = 0.0
+    budget: int = TRIANGLE_BUDGET
+    notes: list = field(default_factory=list)
+    ear_work: int = EAR_CLIP_WORK
+
+    def __iter__(self):
+        return iter((self.method, self.c1, self.c2))
+
+    def note(self, text: str) -> None:
+        if text not in self.notes:
+            self.notes.append(text)
+
+
+def non_faceted(make: Callable) -> Callable:
+    """Mark a tessellator whose cells are its own subdivision (quadrics, NURBS) or an image's anchor (markers).
+
+    Such objects have no faces, edges or vertices of the file's: a forced pick
+    mode reports them whole (:data:`FACETED` lists the others).
+    """
+    make.faceted = False
+    return make
+
+
+def as_subdivision(style) -> Subdivision:
+    return style if isinstance(style, Subdivision) else Subdivision(*style)
 
 
 @dataclass
@@ -77,17 +129,45 @@ def _big(v, dtype, shape: tuple | None = None) -> np.ndarray:
     return out
 
 
-def subdivision(style: tuple, default: tuple[int, int] = (32, 16), extent: tuple[float, float] | None = None) -> tuple[int, int]:
+def subdivision(style, default: tuple[int, int] = (32, 16), extent: tuple[float, float] | None = None) -> tuple[int, int]:
     """Segments along u and v: Constant gives them; WorldSpace gives the longest edge, so the counts
     follow the object's size (``extent``: its lengths along u and v); ScreenSpace needs a camera and
-    uses a density suited to display."""
-    method, c1, c2 = style
+    uses a density suited to display.  Never more than the budget's triangles (two per u-v cell)."""
+    sub = as_subdivision(style)
+    method, c1, c2 = sub.method, sub.c1, sub.c2
+    nu, nv = default
     if method == 0:
-        return max(3, int(c1)), max(2, int(c2))
-    if method == 1 and extent is not None and c1 and c1 > 0:
-        return (int(min(512, max(3, math.ceil(extent[0] / float(c1))))),
-                int(min(512, max(2, math.ceil(extent[1] / float(c1))))))
-    return default
+        if math.isfinite(c1) and math.isfinite(c2):
+            nu, nv = max(3, int(c1)), max(2, int(c2))
+        else:
+            sub.note(f"subdivision values {c1:g} {c2:g} are not finite; the display density is used")
+    elif method == 1 and extent is not None and c1 and c1 > 0:
+        if math.isfinite(c1) and all(math.isfinite(e) for e in extent):
+            nu = _segments(extent[0] / float(c1), 3)
+            nv = _segments(extent[1] / float(c1), 2)
+        else:
+            sub.note(f"subdivision length {c1:g} or the object's size is not finite; the display density is used")
+    return _within_budget(sub, max(int(nu), 1), max(int(nv), 1))
+
+
+def _segments(q: float, least: int) -> int:
+    return int(min(512, max(least, math.ceil(q)))) if math.isfinite(q) else 512
+
+
+def _within_budget(sub: Subdivision, nu: int, nv: int) -> tuple[int, int]:
+    """(nu, nv) scaled down, keeping their ratio, until 2 * nu * nv fits the object's triangle budget."""
+    budget = max(int(sub.budget), 16)
+    if 2 * nu * nv <= budget:
+        return nu, nv
+    scale = math.sqrt(budget / (2.0 * nu * nv))
+    cu, cv = max(3, int(nu * scale)), max(1, int(nv * scale))
+    if 2 * cu * cv > budget:  # one direction was at its minimum: the other takes what is left
+        if cv <= 2:
+            cu = max(3, budget // (2 * cv))
+        else:
+            cv = max(1, budget // (2 * cu))
+    sub.note(f"subdivision {nu} x {nv} clipped to {cu} x {cv} (at most {budget} triangles per object)")
+    return cu, cv
 
 
 def _len(v) -> float:
@@ -118,6 +198,8 @@ def trigrid(node: Node, sub) -> list[Piece]:
     pts = _big(f["vertices"], np.float64, (-1, 3))
     if rows < 2 or cols < 2:
         return []
+    if rows * cols != len(pts):
+        raise ValueError(f"{rows} x {cols} grid but {len(pts)} vertices")
     r, c = np.meshgrid(np.arange(rows - 1), np.arange(cols - 1), indexing="ij")
     a = (r * cols + c).reshape(-1)
     b, d, e = a + 1, a + cols, a + cols + 1
@@ -170,13 +252,29 @@ def mesh(node: Node, sub) -> list[Piece]:
         while k < len(counts) and counts[k] < 0:
             holes.append(idx[off[k]:off[k + 1]])
             k += 1
-        tri = polygon_with_holes(pts, idx[off[f]:off[f + 1]], holes)
+        tri = _clipped(pts, idx[off[f]:off[f + 1]], holes, as_subdivision(sub))
         extra_t.append(tri)
         extra_p.append(np.full(len(tri), face_no[f]))
     if extra_t:
         tris = np.concatenate([tris] + extra_t)
         parts = np.concatenate([parts] + extra_p)
     return [Piece("triangles", pts, tris.astype(np.int64), parts.astype(np.int64), _ar(len(pts)))]
+
+
+def _clipped(points: np.ndarray, outer: np.ndarray, holes: list[np.ndarray], sub: Subdivision) -> np.ndarray:
+    """A face with holes ear-clipped while the object's ear-clipping work lasts; otherwise fanned, holes left out."""
+    outer = np.asarray(outer, np.int64)
+    holes = [np.asarray(h, np.int64) for h in holes]
+    n = len(outer) + sum(len(h) + 2 for h in holes)
+    bad = (outer.min(initial=0) < 0 or outer.max(initial=0) >= len(points)
+           or any(h.min(initial=0) < 0 or h.max(initial=0) >= len(points) for h in holes))
+    if bad:
+        raise IndexError("a face or hole names a vertex the object does not have")
+    if n <= EAR_CLIP_VERTICES and n * n <= sub.ear_work and np.all(np.isfinite(points[outer])):
+        sub.ear_work -= n * n
+        return polygon_with_holes(points, outer, holes)
+    sub.note(f"a face of {n} vertices with holes is too large to cut the holes out; drawn without them")
+    return outer[fan(len(outer))] if len(outer) >= 3 else np.zeros((0, 3), np.int64)
 
 
 def polygon_with_holes(points: np.ndarray, outer: np.ndarray, holes: list[np.ndarray]) -> np.ndarray:
@@ -214,7 +312,7 @@ def _ear_clip(p2: np.ndarray, ring: list[int]) -> list[list[int]]:
             a, b, c = ring[k - 1], ring[k], ring[(k + 1) % n]
             if _cross(p2[a], p2[b], p2[c]) <= 1e-15:
                 continue
-            if any(_inside(p2[v], p2[a], p2[b], p2[c]) for v in ring if v not in (a, b, c)):
+            if _any_inside(p2, ring, a, b, c):
                 continue
             out.append([a, b, c])
             del ring[k]
@@ -227,12 +325,22 @@ def _ear_clip(p2: np.ndarray, ring: list[int]) -> list[list[int]]:
     return out
 
 
+def _any_inside(p2: np.ndarray, ring: list[int], a: int, b: int, c: int) -> bool:
+    """Whether a ring vertex other than a, b, c lies in triangle abc (one numpy pass over the ring)."""
+    others = np.asarray([v for v in ring if v != a and v != b and v != c], np.int64)
+    if not len(others):
+        return False
+    p = p2[others]
+    pa, pb, pc = p2[a], p2[b], p2[c]
+
+    def side(u, w):
+        return (w[0] - u[0]) * (p[:, 1] - u[1]) - (w[1] - u[1]) * (p[:, 0] - u[0])
+
+    return bool(np.any((side(pa, pb) >= 0) & (side(pb, pc) >= 0) & (side(pc, pa) >= 0)))
+
+
 def _cross(a, b, c) -> float:
     return float((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
-
-
-def _inside(p, a, b, c) -> bool:
-    return _cross(a, b, p) >= 0 and _cross(b, c, p) >= 0 and _cross(c, a, p) >= 0
 
 
 def _signed_area(p2: np.ndarray) -> float:
@@ -276,7 +384,7 @@ def general_polygon(node: Node, sub) -> list[Piece]:
     rings = [np.arange(off[i], off[i + 1]) for i in range(len(contours)) if off[i + 1] - off[i] >= 3]
     if not rings:
         return []
-    tris = polygon_with_holes(pts, rings[0], rings[1:]) if len(rings) > 1 else rings[0][fan(len(rings[0]))]
+    tris = _clipped(pts, rings[0], rings[1:], as_subdivision(sub)) if len(rings) > 1 else rings[0][fan(len(rings[0]))]
     return [Piece("triangles", pts, tris, np.zeros(len(tris), np.int64), _ar(len(pts)))]
 
 
@@ -297,6 +405,7 @@ def point(node: Node, sub) -> list[Piece]:
     return [Piece("points", _f([node.fields["point"]]), np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1, np.int64))]
 
 
+@non_faceted
 def marker(node: Node, sub) -> list[Piece]:
     where = node.fields.get("location", node.fields.get("position"))
     return [Piece("points", _f([where]), np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1, np.int64))]
@@ -366,6 +475,7 @@ def _uv(f) -> tuple[float, float, float, float]:
     return u0, u1, v0, v1
 
 
+@non_faceted
 def ellipsoid(node: Node, sub) -> list[Piece]:
     f = node.fields
     o, ax, maj, mnr = _f(f["origin"]), _f(f["orientation"]), _f(f["majorRadius"]), _f(f["minorRadius"])
@@ -423,14 +533,17 @@ def cap_pieces(node: Node, sub, caps: int, cone: bool) -> list[Piece]:
     return out
 
 
+@non_faceted
 def cone(node: Node, sub) -> list[Piece]:
     return cylinder_like(node, sub, True)
 
 
+@non_faceted
 def cylinder(node: Node, sub) -> list[Piece]:
     return cylinder_like(node, sub, False)
 
 
+@non_faceted
 def disk(node: Node, sub) -> list[Piece]:
     f = node.fields
     o, maj, mnr = _f(f["origin"]), _f(f["majorRadius"]), _f(f["minorRadius"])
@@ -443,6 +556,7 @@ def disk(node: Node, sub) -> list[Piece]:
     return [_surface(pts, nu, max(1, nv if nv > 1 else 1), np.stack([U, V], -1))]
 
 
+@non_faceted
 def torus(node: Node, sub) -> list[Piece]:
     f = node.fields
     o, ax, maj, mnr = _f(f["origin"]), _f(f["orientation"]), _f(f["majorRadius"]), _f(f["minorRadius"])
@@ -460,6 +574,7 @@ def torus(node: Node, sub) -> list[Piece]:
     return [_surface(pts, nu, nv, np.stack([U, V], -1))]
 
 
+@non_faceted
 def ellipse(node: Node, sub) -> list[Piece]:
     f = node.fields
     o, maj, mnr = _f(f["origin"]), _f(f["majorRadius"]), _f(f["minorRadius"])
@@ -481,27 +596,60 @@ TESSELLATORS: dict[str, Callable[[Node, tuple], list[Piece]]] = {
 # -- NURBS ---------------------------------------------------------------------------------------
 
 def nurbs_basis(knots: np.ndarray, order: int, n: int, t: np.ndarray) -> np.ndarray:
-    """(len(t), n) B-spline basis values by the Cox-de Boor recursion, all samples at once."""
+    """(len(t), n) B-spline basis values (dense; see :func:`nurbs_local_basis` for what tessellation uses)."""
+    first, values = nurbs_local_basis(knots, order, n, t)
+    out = np.zeros((len(t), n))
+    rows = np.repeat(np.arange(len(t)), order)
+    cols = (first[:, None] + np.arange(order)).reshape(-1)
+    ok = (cols >= 0) & (cols < n)
+    np.add.at(out, (rows[ok], cols[ok]), values.reshape(-1)[ok])
+    return out
+
+
+def nurbs_local_basis(knots: np.ndarray, order: int, n: int, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The ``order`` basis functions that are not zero at each sample: (first index (len(t),), values (len(t), order)).
+
+    The Cox-de Boor recursion over the knot span of each sample, all samples at
+    once: memory and time grow with samples x order, not with the number of
+    control points.
+    """
     knots = np.asarray(knots, np.float64)
     lo, hi = knots[order - 1], knots[n]
-    t = np.clip(t, lo, hi)
-    # degree 0: the interval holding t (the last non-empty one for t == hi)
+    t = np.clip(np.asarray(t, np.float64), lo, hi)
+    # the span holding t (the last non-empty one for t == hi), among spans order-1 .. n-1
     span = np.searchsorted(knots, t, side="right") - 1
-    last = np.flatnonzero(knots[:-1] < knots[1:])
-    span = np.minimum(span, last.max() if last.size else len(knots) - 2)
-    basis = np.zeros((len(t), len(knots) - 1))
-    basis[np.arange(len(t)), np.clip(span, 0, len(knots) - 2)] = 1.0
-    for k in range(2, order + 1):
-        nxt = np.zeros((len(t), len(knots) - k))
-        for i in range(len(knots) - k):
-            d1 = knots[i + k - 1] - knots[i]
-            d2 = knots[i + k] - knots[i + 1]
-            if d1 > 0:
-                nxt[:, i] += (t - knots[i]) / d1 * basis[:, i]
-            if d2 > 0:
-                nxt[:, i] += (knots[i + k] - t) / d2 * basis[:, i + 1]
-        basis = nxt
-    return basis[:, :n]
+    nonempty = np.flatnonzero(knots[:-1] < knots[1:])
+    nonempty = nonempty[(nonempty >= order - 1) & (nonempty <= n - 1)]
+    last = int(nonempty.max()) if nonempty.size else n - 1
+    span = np.clip(span, order - 1, last)
+    values = np.zeros((len(t), order))
+    values[:, order - 1] = 1.0  # degree 0: the function of the span itself (local position order - 1)
+    for k in range(2, order + 1):  # raise the degree: local position j is basis function span - order + 1 + j
+        nxt = np.zeros_like(values)
+        for j in range(order - k, order):
+            i = span - order + 1 + j  # global index of the function at local position j
+            left = knots[np.clip(i, 0, len(knots) - 1)]
+            d1 = knots[np.clip(i + k - 1, 0, len(knots) - 1)] - left
+            right = knots[np.clip(i + k, 0, len(knots) - 1)]
+            d2 = right - knots[np.clip(i + 1, 0, len(knots) - 1)]
+            with np.errstate(all="ignore"):
+                a = np.where(d1 > 0, (t - left) / np.where(d1 > 0, d1, 1.0), 0.0) * values[:, j]
+                b = (np.where(d2 > 0, (right - t) / np.where(d2 > 0, d2, 1.0), 0.0) * values[:, j + 1]) if j + 1 < order else 0.0
+            nxt[:, j] = a + b
+        values = nxt
+    return span - order + 1, values
+
+
+def _nurb_ok(order: int, n: int, knots: np.ndarray, sub: Subdivision) -> bool:
+    if order < 2 or n < order or len(knots) != order + n:
+        return False
+    if order > MAX_NURB_ORDER:
+        sub.note(f"order {order} is above QuickDraw 3D's limit of {MAX_NURB_ORDER}; not drawn")
+        return False
+    if not np.all(np.isfinite(knots)) or np.any(np.diff(knots) < 0):
+        sub.note("its knots are not finite and non-decreasing; not drawn")
+        return False
+    return True
 
 
 def _dehomogenise(p: np.ndarray) -> np.ndarray:
@@ -509,34 +657,51 @@ def _dehomogenise(p: np.ndarray) -> np.ndarray:
     return p[..., :3] / np.where(w == 0, 1.0, w)
 
 
+def _weighted(first: np.ndarray, values: np.ndarray, control: np.ndarray) -> np.ndarray:
+    """Sum of ``values[:, j] * control[first + j]`` over the local basis (control: (n, ...))."""
+    out = np.zeros((len(first),) + control.shape[1:])
+    for j in range(values.shape[1]):
+        idx = np.clip(first + j, 0, len(control) - 1)
+        out += values[:, j].reshape((-1,) + (1,) * (control.ndim - 1)) * control[idx]
+    return out
+
+
+@non_faceted
 def nurb_curve(node: Node, sub) -> list[Piece]:
+    sub = as_subdivision(sub)
     f = node.fields
     order, n = int(f["order"]), int(f["nPoints"])
     pts = _f(f["points"]).reshape(-1, 4)
-    knots = _f(f["knots"])
-    if order < 2 or n < order or len(knots) != order + n:
+    knots = _f(f["knots"]).reshape(-1)
+    if len(pts) != n or not _nurb_ok(order, n, knots, sub):
         return []
     span = float(np.sum(np.linalg.norm(np.diff(_dehomogenise(pts), axis=0), axis=1)))  # control polygon length
-    segments, _ = subdivision(sub, (16 * (n - order + 1), 1), (span, span))
+    segments, _ = subdivision(sub, (min(16 * (n - order + 1), TRIANGLE_BUDGET), 1), (span, span))
     t = np.linspace(knots[order - 1], knots[n], segments + 1)
-    curve = _dehomogenise(nurbs_basis(knots, order, n, t) @ pts)
+    curve = _dehomogenise(_weighted(*nurbs_local_basis(knots, order, n, t), pts))
     seg = np.stack([_ar(segments), _ar(segments) + 1], 1)
     return [Piece("lines", curve, seg, np.zeros(segments, np.int64), np.full(len(curve), -1))]
 
 
+@non_faceted
 def nurb_patch(node: Node, sub) -> list[Piece]:
+    sub = as_subdivision(sub)
     f = node.fields
     uo, vo, rows, cols = int(f["uOrder"]), int(f["vOrder"]), int(f["numRows"]), int(f["numColumns"])
-    pts = _f(f["points"]).reshape(rows, cols, 4)
-    uk, vk = _f(f["uKnots"]), _f(f["vKnots"])
-    if uo < 2 or vo < 2 or cols < uo or rows < vo or len(uk) != uo + cols or len(vk) != vo + rows:
+    pts = _f(f["points"]).reshape(-1, 4)
+    if len(pts) != rows * cols:
         return []
-    nu, nv = subdivision(sub, (8 * (cols - uo + 1), 8 * (rows - vo + 1)))
+    pts = pts.reshape(rows, cols, 4)
+    uk, vk = _f(f["uKnots"]).reshape(-1), _f(f["vKnots"]).reshape(-1)
+    if not _nurb_ok(uo, cols, uk, sub) or not _nurb_ok(vo, rows, vk, sub):
+        return []
+    nu, nv = subdivision(sub, (min(8 * (cols - uo + 1), 4096), min(8 * (rows - vo + 1), 4096)))
     u = np.linspace(uk[uo - 1], uk[cols], nu + 1)
     v = np.linspace(vk[vo - 1], vk[rows], nv + 1)
-    bu = nurbs_basis(uk, uo, cols, u)  # (nu+1, cols)
-    bv = nurbs_basis(vk, vo, rows, v)  # (nv+1, rows)
-    surface = np.einsum("ur,vc,rcd->uvd", bu, bv, np.transpose(pts, (1, 0, 2)))  # u along columns, v along rows
+    # separable: first along u for every control row, then along v
+    along_u = _weighted(*nurbs_local_basis(uk, uo, cols, u), np.transpose(pts, (1, 0, 2)))  # (nu+1, rows, 4)
+    surface = _weighted(*nurbs_local_basis(vk, vo, rows, v), np.transpose(along_u, (1, 0, 2)))  # (nv+1, nu+1, 4)
+    surface = np.transpose(surface, (1, 0, 2))  # u along columns, v along rows
     uu, vv = np.meshgrid((u - u[0]) / ((u[-1] - u[0]) or 1), (v - v[0]) / ((v[-1] - v[0]) or 1), indexing="ij")
     return [_surface(_dehomogenise(surface), nu, nv, np.stack([uu, vv], -1))]
 
@@ -554,3 +719,6 @@ def polyhedron(node: Node, sub) -> list[Piece]:
 
 
 TESSELLATORS["Polyhedron"] = polyhedron
+
+#: Geometry made of flat faces, edges and vertices of its own (what a forced pick mode can report parts of).
+FACETED = frozenset(name for name, make in TESSELLATORS.items() if getattr(make, "faceted", True))

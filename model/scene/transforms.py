@@ -2,6 +2,10 @@
 
 A point ``p`` (a row ``[x y z 1]``) maps to ``p @ M``; translation sits in the
 fourth row.  Each transform type is one entry of ``MATRIX_OF``.
+
+Every function returns a 4x4 matrix for any input: an angle or axis that is
+not finite gives a matrix that is not finite (the evaluator reports and skips
+it), a zero rotation axis or quaternion gives the identity.
 """
 from __future__ import annotations
 
@@ -24,10 +28,10 @@ def scale(v) -> np.ndarray:
 
 
 def rotate_axis(axis: int, radians: float) -> np.ndarray:
-    """Rotation about X, Y or Z, counter-clockwise looking down the axis (row vectors)."""
-    c, s = math.cos(radians), math.sin(radians)
+    """Rotation about X, Y or Z (``axis`` 0, 1, 2; other numbers wrap), counter-clockwise looking down the axis."""
+    c, s = _cos_sin(radians)
     m = np.eye(4)
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    i, j = [(1, 2), (2, 0), (0, 1)][int(axis) % 3]
     m[i, i] = c
     m[i, j] = s
     m[j, i] = -s
@@ -36,12 +40,15 @@ def rotate_axis(axis: int, radians: float) -> np.ndarray:
 
 
 def rotate_about_vector(v, radians: float) -> np.ndarray:
-    v = np.asarray(v, np.float64)
-    n = np.linalg.norm(v)
+    v = np.asarray(v, np.float64).reshape(3)
+    with np.errstate(all="ignore"):
+        n = float(np.linalg.norm(v))
     if n == 0:
         return np.eye(4)
+    if not math.isfinite(n):
+        return np.full((4, 4), np.nan)
     x, y, z = v / n
-    c, s = math.cos(radians), math.sin(radians)
+    c, s = _cos_sin(radians)
     t = 1 - c
     r = np.array([[t * x * x + c, t * x * y + s * z, t * x * z - s * y],
                   [t * x * y - s * z, t * y * y + c, t * y * z + s * x],
@@ -51,13 +58,21 @@ def rotate_about_vector(v, radians: float) -> np.ndarray:
     return m
 
 
+def _cos_sin(radians) -> tuple[float, float]:
+    r = float(radians)
+    if not math.isfinite(r):
+        return math.nan, math.nan
+    return math.cos(r), math.sin(r)
+
+
 def about_point(rotation: np.ndarray, origin) -> np.ndarray:
     return translate(-np.asarray(origin, np.float64)) @ rotation @ translate(origin)
 
 
 def quaternion(q) -> np.ndarray:
-    w, x, y, z = q
-    n = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
+    w, x, y, z = (float(c) for c in q)
+    with np.errstate(all="ignore"):
+        n = float(np.sqrt(np.float64(w) ** 2 + x * x + y * y + z * z)) or 1.0
     w, x, y, z = w / n, x / n, y / n, z / n
     r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)],
                   [2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)],
@@ -71,8 +86,8 @@ MATRIX_OF: dict[str, Callable[[dict], np.ndarray]] = {
     "Translate": lambda f: translate(f["translate"]),
     "Scale": lambda f: scale(f["scale"]),
     "Matrix": lambda f: np.asarray(f["matrix"], np.float64).reshape(4, 4),
-    "Rotate": lambda f: rotate_axis(int(f["axis"]) % 3, f["radians"]),
-    "RotateAboutPoint": lambda f: about_point(rotate_axis(int(f["axis"]) % 3, f["radians"]), f["origin"]),
+    "Rotate": lambda f: rotate_axis(int(f["axis"]), f["radians"]),
+    "RotateAboutPoint": lambda f: about_point(rotate_axis(int(f["axis"]), f["radians"]), f["origin"]),
     "RotateAboutAxis": lambda f: about_point(rotate_about_vector(f["orientation"], f["radians"]), f["origin"]),
     "Quaternion": lambda f: quaternion(f["quaternion"]),
 }
