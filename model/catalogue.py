@@ -137,9 +137,43 @@ class Layout:
         return tuple(f.name for f in self.fields)
 
 
+#: Where objects of a type may stand (``ObjectType.placement``); :mod:`threedmf.model.rules` applies them.
+PLACEMENTS = {
+    "free": "stands on its own: at the top level, as a member of groups that take its kind, or as a listed child",
+    "member": "a member of a group that names its kind (strings in an InfoGroup), or a listed child; never at the top level",
+    "attached": "only a child of a type whose children table lists it",
+    "decoration": "a child of any object that is not file structure (custom elements, §1.8 and §4.14)",
+    "structure": "file structure the readers and writers make; never an object of its own in the tree",
+    "verbatim": "an unknown-object carrier, kept as read; allowed anywhere (its meaning cannot be known)",
+}
+
+
+@dataclass(frozen=True)
+class BoxSpec:
+    """A bounding box a type stores, computed from one of its point arrays (TriMesh ``bBox``).
+
+    ``empty`` names the flag field that marks a box of no points, when the type has one.
+    """
+
+    points: str
+    min: str
+    max: str
+    empty: str | None = None
+
+    @property
+    def fields(self) -> tuple[str, ...]:
+        return (self.min, self.max) + ((self.empty,) if self.empty else ())
+
+
 @dataclass(eq=False)
 class ObjectType:
-    """A catalogue entry (compared and hashed by identity: there is one of each)."""
+    """A catalogue entry (compared and hashed by identity: there is one of each).
+
+    ``placement`` (one of :data:`PLACEMENTS`), ``children`` and, for groups,
+    ``members`` (categories or type names; ``"*"`` for anything free-standing)
+    are the editing rule book; ``boxes`` and ``derived`` say which stored
+    fields are computed from others, so edits keep them true.
+    """
 
     name: str
     code: int | None
@@ -153,7 +187,12 @@ class ObjectType:
     note: str = ""
     default_layout: str | None = None
     state: str | None = None  # styles: the scene-evaluation state entry the style sets (threedmf.model.scene.evaluate.State)
-    derived: dict[str, str] = dc_field(default_factory=dict)  # count field -> array field it counts
+    placement: str = "free"
+    members: tuple[str, ...] = ()  # groups: the kinds (categories or type names) of their members; "*" = any free object
+    members_text: str = ""  # how a refusal describes ``members`` ("lights only")
+    boxes: tuple[BoxSpec, ...] = ()
+    # derived field -> the field it is computed from (a count: the array it counts; a box field: the points it bounds)
+    derived: dict[str, str] = dc_field(default_factory=dict)
 
     @property
     def tag(self) -> str:
@@ -186,6 +225,12 @@ class ObjectType:
         if layout is None:
             return {}
         return {f.name: default_value(f) for f in layout.fields}
+
+    def __copy__(self) -> "ObjectType":
+        return self  # there is one of each: a copied node or document still shares its types
+
+    def __deepcopy__(self, memo: dict) -> "ObjectType":
+        return self
 
     def __repr__(self) -> str:  # pragma: no cover - debugging aid
         return f"<ObjectType {self.name} {self.tag!r}>"
@@ -291,9 +336,25 @@ class Catalogue:
                 if c in self.by_code:
                     raise ValueError(f"code clash {code_to_tag(c)!r}: {t.name} / {self.by_code[c].name}")
                 self.by_code[c] = t
+            if t.placement not in PLACEMENTS:
+                raise ValueError(f"{t.name}: unknown placement {t.placement!r}")
             for f in t.all_fields.values():
                 if f.is_array and f.count and f.count.isidentifier() and f.count in t.all_fields:
                     t.derived.setdefault(f.count, f.name)
+            for box in t.boxes:
+                for name in box.fields + (box.points,):
+                    if name not in t.all_fields:
+                        raise ValueError(f"{t.name}: bounding box field {name!r} is not a field of the type")
+                for name in box.fields:
+                    t.derived[name] = box.points
+        categories = {t.category for t in types}
+        for t in types:  # a misspelt rule would silently refuse everything it meant to allow
+            for name in t.children:
+                if name not in self.by_name:
+                    raise ValueError(f"{t.name}: child {name!r} is not a type")
+            for name in t.members:
+                if name != "*" and name not in self.by_name and name not in categories:
+                    raise ValueError(f"{t.name}: member kind {name!r} is neither a type nor a category")
 
     def lookup_name(self, name: str) -> ObjectType | None:
         """Find a type by its text name; case, inner spacing and ``Owner:`` prefixes are tolerated."""

@@ -1,14 +1,18 @@
 """Declarations of every 3DMF object type (format digest §4 and the seed).
 
 One entry per type: text name, 4cc, category, layouts (field notation of
-:func:`threedmf.model.catalogue.parse_field`), aliases and allowed children.
+:func:`threedmf.model.catalogue.parse_field`), aliases, and the editing rule
+book: where the type may stand (``placement``, by category unless a type says
+otherwise), its allowed children and, for groups, the kinds of their members
+(applied by :mod:`threedmf.model.rules`).  Stored bounding boxes are declared
+with ``boxes`` so edits keep them true.
 Layouts are listed most preferred first; a reader keeps the first one that
 consumes an object's data exactly, so newer (1.5+) forms come before 1.0 forms
 and the zero-size "default" form comes last.
 """
 from __future__ import annotations
 
-from .catalogue import Catalogue, ObjectType, fourcc, parse_layout as L, signed32
+from .catalogue import BoxSpec, Catalogue, ObjectType, fourcc, parse_layout as L, signed32
 
 QUADRIC = "orientation:Vector3D=1,0,0 majorRadius:Vector3D=0,1,0 minorRadius:Vector3D=0,0,1 origin:Point3D=0,0,0"
 UV4 = "uMin:Float32=0 uMax:Float32=1 vMin:Float32=0 vMax:Float32=1"
@@ -20,8 +24,29 @@ DISPLAY_GROUP_CHILDREN = ("DisplayGroupState", "DisplayGroupBBox")
 ELEMENT_CHILDREN = ("Apple Computer, Inc.:NameElement", "Apple Computer, Inc.:URLElement")
 
 
+#: Where a category's types may stand unless a type says otherwise (see catalogue.PLACEMENTS; rules in §1.4-§1.5, §4).
+PLACEMENT_BY_CATEGORY = {
+    "structure": "structure",  # header, TOC, Container, BeginGroup/EndGroup, Type, Reference as a type (§4.1)
+    "unknown": "verbatim",  # UnknownText / UnknownBinary carriers (§1.9)
+    "group": "free", "geometry": "free", "style": "free", "transform": "free", "shader": "free",
+    "light": "free", "camera": "free", "texture": "free",
+    "group-state": "attached",  # inside the BeginGroup of a display group only (§4.2)
+    "geometry-part": "attached", "light-part": "attached", "camera-part": "attached", "shader-part": "attached",
+    "attribute": "attached",  # children of an AttributeSet (§4.5)
+    "attribute-set": "attached",  # cap sets and set lists belong to their geometry (§4.6); AttributeSet itself is free
+    "renderer": "attached", "view": "attached",  # ViewHints children (§4.12, §4.13); ViewHints itself is free
+    "string": "member",  # InfoGroup members and NameElement/URLElement children (§4.14)
+    "element": "decoration",  # custom elements decorate any object (§1.8, §4.14)
+}
+
+#: What display groups hold: "drawable objects" (§4.2; OrderedDisplayGroup's list: transforms, styles, attribute
+#: sets, shaders, geometry, groups).  A plain element set (Set) is a member whose elements apply to the group (§1.5).
+DRAWABLES = ("geometry", "group", "transform", "style", "shader", "AttributeSet", "Set")
+DRAWABLES_TEXT = "drawables only: geometry, groups, transforms, styles, shaders and attribute sets"
+
+
 def T(name: str, tag: str | None, category: str, *layouts, aliases=(), alt=(), children=(), custom=False,
-      structural=False, note="", default_layout=None, state=None) -> ObjectType:
+      structural=False, note="", default_layout=None, placement=None, members=(), members_text="", boxes=(), state=None) -> ObjectType:
     return ObjectType(
         name=name,
         code=fourcc(tag) if tag else None,
@@ -34,6 +59,10 @@ def T(name: str, tag: str | None, category: str, *layouts, aliases=(), alt=(), c
         structural=structural,
         note=note,
         default_layout=default_layout,
+        placement=placement or PLACEMENT_BY_CATEGORY[category],
+        members=tuple(members),
+        members_text=members_text,
+        boxes=tuple(boxes),
         state=state,
     )
 
@@ -64,14 +93,15 @@ def _types() -> list[ObjectType]:
         T("UnknownBinary", "ukbn", "unknown", L("ukbn", "objectType:Int32 objectSize:Uns32 byteOrder:Enum{Endian} objectData:RawData[objectSize]")),
         T("MacintoshPath", "alis", "structure", L("path", "pathName:String")),
         T("UnixPath", "unix", "structure", L("path", "pathName:String")),
-        T("Set", "set ", "structure", empty, note="Quesa plain element set"),
+        T("Set", "set ", "structure", empty, note="Quesa plain element set", placement="free"),
         # ---- groups (§4.2) ----
-        T("Group", "grup", "group", empty, alt=("grop",)),
-        T("DisplayGroup", "dspg", "group", empty, aliases=("Display Group",), children=DISPLAY_GROUP_CHILDREN),
-        T("OrderedDisplayGroup", "ordg", "group", empty, children=DISPLAY_GROUP_CHILDREN),
-        T("IOProxyDisplayGroup", "iopx", "group", empty, children=DISPLAY_GROUP_CHILDREN),
-        T("LightGroup", "lghg", "group", empty),
-        T("InfoGroup", "info", "group", empty),
+        T("Group", "grup", "group", empty, alt=("grop",), members=("*",), members_text="any free-standing object"),
+        T("DisplayGroup", "dspg", "group", empty, aliases=("Display Group",), children=DISPLAY_GROUP_CHILDREN,
+          members=DRAWABLES, members_text=DRAWABLES_TEXT),
+        T("OrderedDisplayGroup", "ordg", "group", empty, children=DISPLAY_GROUP_CHILDREN, members=DRAWABLES, members_text=DRAWABLES_TEXT),
+        T("IOProxyDisplayGroup", "iopx", "group", empty, children=DISPLAY_GROUP_CHILDREN, members=DRAWABLES, members_text=DRAWABLES_TEXT),
+        T("LightGroup", "lghg", "group", empty, members=("light",), members_text="lights only"),
+        T("InfoGroup", "info", "group", empty, members=("string",), members_text="strings only (CString, Unicode)"),
         T("DisplayGroupState", "dgst", "group-state", L("state", "traversal:Flags{DisplayGroupState}=None")),
         T("DisplayGroupBBox", "dgbb", "group-state", L("bbox", "min:Point3D max:Point3D")),
         # ---- geometry (§4.3) ----
@@ -105,8 +135,8 @@ def _types() -> list[ObjectType]:
           L("full", "numTriangles:Uns32 numTriangleAttributeTypes:Uns32 numEdges:Uns32 numEdgeAttributeTypes:Uns32 "
                     "numPoints:Uns32 numVertexAttributeTypes:Uns32 triangles:TriangleIndices[numTriangles]<numPoints> "
                     "edges:TriMeshEdges[numEdges]<numPoints,numTriangles> points:Point3D[numPoints] "
-                    "bBoxMin:Point3D bBoxMax:Point3D bBoxEmpty:Boolean"),
-          children=("AttributeArray",) + GEOMETRY_CHILDREN),
+                    "bBoxMin:Point3D bBoxMax:Point3D bBoxEmpty:Boolean=True"),
+          children=("AttributeArray",) + GEOMETRY_CHILDREN, boxes=(BoxSpec("points", "bBoxMin", "bBoxMax", "bBoxEmpty"),)),
         T("Polyhedron", "plhd", "geometry",
           L("full", "numVertices:Uns32 numEdges:Uns32 numTriangles:Uns32 vertices:Point3D[numVertices] "
                     "edges:Uns32x4[numEdges] triangles:Uns32x4[numTriangles]"),
@@ -132,7 +162,7 @@ def _types() -> list[ObjectType]:
         T("MeshEdges", "edge", "geometry-part", L("edges", "nEdges:Uns32 edges:IndexPair[nEdges]"), children=("AttributeSet",)),
         T("AttributeArray", "atar", "geometry-part",
           L("array", "attributeType:Int32 reserved:Uns32 positionOfArray:Uns32 positionInArray:Uns32 useArrayFlag:Uns32 values:AttributeValues[_elements]"),
-          children=("TextureShader", "Reference"), note="values sized by the parent TriMesh"),
+          children=("TextureShader",), note="values sized by the parent TriMesh; a Reference child follows its target's rule"),
         T("TrimCurves", "trmc", "geometry-part", empty, children=("NURBCurve2D",)),
         T("NURBCurve2D", "nb2c", "geometry-part", L("full", "order:Uns32 nPoints:Uns32 points:RationalPoint3D[nPoints] knots:Float32[order+nPoints]")),
         # ---- attributes (§4.5) ----
@@ -150,7 +180,7 @@ def _types() -> list[ObjectType]:
         T("Quesa:Metallic", "kmet", "attribute", L("value", "metallic:Float32=0"), aliases=("Metallic",)),
         T("InteractiveCSGId", "csgi", "attribute", L("value", "csgID:Uns32")),
         # ---- attribute sets and set lists (§4.6) ----
-        T("AttributeSet", "attr", "attribute-set", empty,
+        T("AttributeSet", "attr", "attribute-set", empty, placement="free",
           children=("SurfaceUV", "ShadingUV", "Normal", "AmbientCoefficient", "DiffuseColor", "SpecularColor", "SpecularControl",
                     "TransparencyColor", "SurfaceTangent", "HighlightState", "Quesa:EmissiveColor", "Quesa:Metallic",
                     "InteractiveCSGId", "TextureShader") + ELEMENT_CHILDREN),
@@ -190,8 +220,8 @@ def _types() -> list[ObjectType]:
         T("RotateAboutAxis", "rtaa", "transform", L("value", "origin:Point3D=0,0,0 orientation:Vector3D=0,0,1 radians:Float32=0")),
         T("Quaternion", "qtrn", "transform", L("value", "quaternion:Quaternion=1,0,0,0"), aliases=("QuaternionTransform",)),
         T("Reset", "rset", "transform", empty),
-        T("ShaderTransform", "sdxf", "transform", L("value", "matrix:Matrix4x4=1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1")),
-        T("ShaderUVTransform", "sduv", "transform", L("value", "matrix:Matrix3x3=1,0,0,0,1,0,0,0,1")),
+        T("ShaderTransform", "sdxf", "transform", L("value", "matrix:Matrix4x4=1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1"), placement="attached"),
+        T("ShaderUVTransform", "sduv", "transform", L("value", "matrix:Matrix3x3=1,0,0,0,1,0,0,0,1"), placement="attached"),
         T("Quesa:Transform:Camera:Rasterize", "rast", "transform", empty, aliases=("RasterizeCameraTransform",)),
         # ---- lights (§4.9) ----
         T("LightData", "lght", "light-part", L("value", "isOn:Boolean=True brightness:Float32=1 color:ColorRGB=1,1,1"),
@@ -241,7 +271,7 @@ def _types() -> list[ObjectType]:
         T("GenericRenderer", "gnrr", "renderer", empty),
         T("ZBuffer", "zbuf", "renderer", empty),
         # ---- view hints (§4.13) ----
-        T("ViewHints", "vwhn", "view", empty,
+        T("ViewHints", "vwhn", "view", empty, placement="free",
           children=("WireFrame", "InteractiveRenderer", "GenericRenderer", "ZBuffer", "OrthographicCamera", "ViewPlaneCamera",
                     "ViewAngleAspectCamera", "AllSeeingCamera", "AmbientLight", "DirectionalLight", "PointLight", "SpotLight",
                     "LightGroup", "AttributeSet", "ImageDimensions", "ImageMask", "ImageClearColor")),

@@ -18,7 +18,9 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from . import derived
 from . import paths as _paths
+from . import rules
 from .document import Document, Path
 from .history import History  # noqa: F401 - the one undo history, public here as before
 from .node import Node, Ref
@@ -41,12 +43,15 @@ def _slot(doc: Document, parent: Path, slot: str) -> list[Node]:
     """The list a child lives in: top level (parent ()), a node's children, or a group's members."""
     if not parent:
         return doc.roots
-    node = doc.node_at(parent)
+    try:
+        node = doc.node_at(parent)
+    except (KeyError, IndexError, ValueError):
+        raise CommandError(f"nothing at {'/'.join(parent)}") from None
     if isinstance(node, Ref) and node.target is not None:
         node = node.target
     if slot == "members":
         if node.members is None:
-            raise CommandError(f"{node.type_name} is not a group; it has no members")
+            raise CommandError(f"{rules._article(node.type_name)} is not a group; it has no members")
         return node.members
     return node.children
 
@@ -101,6 +106,8 @@ class SetFields(Command):
                 raise CommandError(f"{node.type_name} has no field {name!r}")
         self.old = {name: node.fields.get(name) for name in self.new}
         node.fields.update(self.new)
+        for name, value in derived.refresh(node, self.new).items():  # counts and stored boxes stay true
+            self.old.setdefault(name, value)
         return Change(fields=[self.path])
 
     def undo(self, doc: Document) -> Change:
@@ -135,6 +142,7 @@ class SetArrayElements(Command):
         self.rows = np.atleast_1d(np.asarray(rows, np.int64))
         self.values = np.asarray(values)
         self.old: np.ndarray | None = None
+        self.old_derived: dict[str, Any] = {}
         self.control = control
         self.text = f"Edit {name}"
 
@@ -151,6 +159,7 @@ class SetArrayElements(Command):
         self.old = changed[self.rows].copy()
         changed[self.rows] = self.values.astype(changed.dtype, copy=False)
         node.fields[self.name] = changed
+        self.old_derived = derived.refresh(node, (self.name,))  # a box over these points follows them
         return Change(fields=[self.path])
 
     def undo(self, doc: Document) -> Change:
@@ -158,6 +167,7 @@ class SetArrayElements(Command):
         restored = node.fields[self.name].copy()
         restored[self.rows] = self.old
         node.fields[self.name] = restored
+        _restore(node, self.old_derived)
         return Change(fields=[self.path])
 
     def merge_key(self) -> tuple | None:
@@ -183,13 +193,11 @@ class Insert(Command):
         self.text = text
 
     def do(self, doc: Document) -> Change:
+        for node in self.nodes:  # all judged before anything changes
+            _allow(rules.refusal(doc, self.parent, self.slot, node))
         target = _slot(doc, self.parent, self.slot)
         if not 0 <= self.index <= len(target):
             raise CommandError(f"position {self.index} is outside 0..{len(target)}")
-        if self.slot == "children":
-            owner = _target(doc.node_at(self.parent))
-            for node in self.nodes:
-                check_child(owner, node)
         target[self.index:self.index] = self.nodes
         return Change(structure=[self.parent])
 
@@ -243,9 +251,8 @@ class Move(Command):
         node = source[index]
         if new_parent[:len(self.path)] == self.path:
             raise CommandError("an object cannot be moved into itself")
+        _allow(rules.refusal(doc, new_parent, new_slot, node))
         target = _slot(doc, new_parent, new_slot)
-        if new_slot == "children":
-            check_child(_target(doc.node_at(new_parent)), node)
         room = len(target) - (1 if target is source else 0)
         if not 0 <= new_index <= room:
             raise CommandError(f"position {new_index} is outside 0..{room}")
@@ -292,10 +299,11 @@ class Wrap(Command):
         if self.count < 1 or self.index + self.count > len(target):
             raise CommandError("nothing to wrap there")
         moved = target[self.index:self.index + self.count]
+        _allow(rules.refusal(doc, self.parent, self.slot, self.wrapper))  # the wrapper takes their place
+        inner_slot = "members" if self.wrapper.members is not None else "children"
+        for node in moved:
+            _allow(rules.refusal_in(self.wrapper, inner_slot, node))
         inner = self.wrapper.members if self.wrapper.members is not None else self.wrapper.children
-        if self.wrapper.members is None:
-            for node in moved:
-                check_child(self.wrapper, node)
         inner[:] = moved
         target[self.index:self.index + self.count] = [self.wrapper]
         return Change(structure=[self.parent])
@@ -405,12 +413,16 @@ def _target(node: Node) -> Node:
     return node.target if isinstance(node, Ref) and node.target is not None else node
 
 
-def check_child(parent: Node, child: Node) -> None:
-    """Refuse children the catalogue does not allow (unknown objects and references are always allowed)."""
-    if parent.type is None or child.type is None or isinstance(child, Ref):
-        return
-    allowed = set(parent.type.children)
-    if child.type.name in allowed or child.category == "element" or child.type.name == "AttributeSet" and parent.category == "geometry":
-        return
-    raise CommandError(f"a {child.type_name} cannot be a child of a {parent.type_name}"
-                       + (f" (allowed: {', '.join(sorted(allowed))})" if allowed else " (it takes no children)"))
+def _allow(reason: str | None) -> None:
+    """Refuse the command with the rule book's reason (before it has changed anything)."""
+    if reason is not None:
+        raise CommandError(reason)
+
+
+def _restore(node: Node, old: dict[str, Any]) -> None:
+    for name, value in old.items():
+        if value is None:
+            node.fields.pop(name, None)
+        else:
+            node.fields[name] = value
+

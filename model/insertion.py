@@ -1,13 +1,12 @@
-"""Where a new object may go, and which types may go there, from the catalogue alone.
+"""Where a new object may go, and which types may go there: the rule book's menus.
 
 The editor's "Add", "Paste" and "Wrap in" commands ask this module rather
-than knowing about object types: children come from each type's
-``children`` table (with the same exceptions :func:`~.commands.check_child`
-makes: custom elements anywhere, an AttributeSet on any geometry), group
-members from the group kind (format §4.2), and the top level takes every
-free-standing object.  An object that the catalogue only ever lists as a
-child of something (a cap attribute set, a LightData, a ShaderTransform)
-is offered only there.
+than knowing about object types.  Every answer comes from the one rule
+function, :func:`threedmf.model.rules.refusal` (data in the catalogue:
+placement, children tables, group member kinds), so what a menu offers is
+exactly what the commands accept; menus only leave out types a user cannot
+make from scratch (file structure, unknown-object carriers, types whose
+layout is unknown).
 """
 from __future__ import annotations
 
@@ -15,29 +14,17 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache, lru_cache
 
+from . import rules
 from .catalogue import ObjectType
 from .catalogue_data import CATALOGUE
 from .commands import split_path
 from .document import Document, Path
 from .node import Node, Ref
 
-#: Categories whose objects stand on their own (top level, generic groups) even when some type lists them as a child.
-FREE_CATEGORIES = frozenset({"geometry", "group", "shader", "light", "camera", "texture", "style"})
-#: Categories that may appear at top level or in a plain ``Group``.
-PLACEABLE_CATEGORIES = FREE_CATEGORIES | {"transform", "view"}
-#: Types that are free-standing although their category is not (an attribute set applies to the members after it).
-PLACEABLE_TYPES = frozenset({"AttributeSet"})
-#: Drawable categories: what display groups hold (§4.2: "drawable objects").
-DRAWABLE_CATEGORIES = frozenset({"geometry", "group", "transform", "style", "shader"})
-
-#: Group kind -> the categories its members may have (None: anything placeable).  §4.2.
+#: Group kind -> the kinds (categories or type names) its members may have; None: anything free-standing.  §4.2.
+#: Derived from the catalogue's ``members`` declarations.
 GROUP_MEMBERS: dict[str, frozenset[str] | None] = {
-    "Group": None,
-    "DisplayGroup": DRAWABLE_CATEGORIES,
-    "OrderedDisplayGroup": DRAWABLE_CATEGORIES,
-    "IOProxyDisplayGroup": DRAWABLE_CATEGORIES,
-    "LightGroup": frozenset({"light"}),
-    "InfoGroup": frozenset({"string"}),
+    t.name: (None if "*" in t.members else frozenset(t.members)) for t in CATALOGUE if t.category == "group"
 }
 
 #: Menu order of categories (the catalogue's own order decides within one).
@@ -65,21 +52,12 @@ class Target:
 
 def creatable(t: ObjectType) -> bool:
     """A type a user can make from scratch (not file structure, not kept-verbatim-only data)."""
-    return bool(t.layouts) and t.category not in ("structure", "unknown")
-
-
-@lru_cache(maxsize=1)
-def _listed_as_child() -> frozenset[str]:
-    return frozenset(name for t in CATALOGUE for name in t.children)
+    return bool(t.layouts) and t.category not in ("structure", "unknown") and t.placement not in ("structure", "verbatim")
 
 
 def attached_only(t: ObjectType) -> bool:
     """True for types that live only inside another object (a LightData, a cap set, an ImageDimensions)."""
-    if t.name in PLACEABLE_TYPES:
-        return False
-    if t.category in ("attribute", "element", "group-state") or t.category.endswith("-part"):
-        return True
-    return t.name in _listed_as_child() and t.category not in FREE_CATEGORIES
+    return t.placement in ("attached", "decoration")
 
 
 def _sorted(types: Iterable[ObjectType]) -> tuple[ObjectType, ...]:
@@ -88,41 +66,40 @@ def _sorted(types: Iterable[ObjectType]) -> tuple[ObjectType, ...]:
     return tuple(sorted(set(types), key=lambda t: (order.get(t.category, len(order)), position[id(t)])))
 
 
+def _offered(owner: ObjectType | None, slot: str) -> tuple[ObjectType, ...]:
+    return _sorted(t for t in CATALOGUE if creatable(t) and rules.type_refusal(owner, slot, t) is None)
+
+
 @cache
 def child_types(parent: ObjectType) -> tuple[ObjectType, ...]:
-    """Types the catalogue allows as children of ``parent`` (what check_child accepts), creatable ones only."""
-    found = [CATALOGUE.lookup_name(name) for name in parent.children]
-    found += CATALOGUE.in_category("element")
-    if parent.category == "geometry":
-        found.append(CATALOGUE["AttributeSet"])
-    return _sorted(t for t in found if t is not None and creatable(t))
+    """Creatable types the rules allow as children of ``parent``."""
+    return _offered(parent, "children")
 
 
+@cache
 def member_types(group: ObjectType) -> tuple[ObjectType, ...]:
-    """Types a group of this kind may hold as members (§4.2)."""
-    cats = GROUP_MEMBERS.get(group.name)
-    if cats is None:
-        return top_level_types()
-    extra = PLACEABLE_TYPES if cats is DRAWABLE_CATEGORIES else frozenset()
-    return _sorted(t for t in CATALOGUE if creatable(t) and (t.name in extra or t.category in cats
-                   and (t.category == "string" or not attached_only(t))))
+    """Creatable types the rules allow as members of a group of this kind (empty for a non-group)."""
+    return _offered(group, "members") if group.category == "group" else ()
 
 
 @lru_cache(maxsize=1)
 def top_level_types() -> tuple[ObjectType, ...]:
-    """Free-standing types: what a file's top level (and a plain Group) may hold."""
-    return _sorted(t for t in CATALOGUE if creatable(t) and not attached_only(t)
-                   and (t.category in PLACEABLE_CATEGORIES or t.name in PLACEABLE_TYPES))
+    """Creatable free-standing types: what a file's top level (and a plain Group) may hold."""
+    return _offered(None, "roots")
 
 
 def _resolve(node: Node) -> Node:
-    return node.target if isinstance(node, Ref) and node.target is not None else node
+    return rules._resolve(node)
 
 
 def allowed_children(node: Node) -> tuple[ObjectType, ...]:
     """Types that may be added as children of ``node`` (a reference: of its target)."""
     node = _resolve(node)
-    return child_types(node.type) if node.type is not None else ()
+    if isinstance(node, Ref):
+        return ()
+    if node.type is None or node.category == "unknown":
+        return _sorted(t for t in CATALOGUE if creatable(t))  # an unknown object takes any child (rules: decided)
+    return child_types(node.type)
 
 
 def allowed_members(group_node: Node) -> tuple[ObjectType, ...]:
@@ -142,17 +119,8 @@ def slot_types(doc: Document, parent: Path, slot: str) -> tuple[ObjectType, ...]
 
 
 def accepts(doc: Document, parent: Path, slot: str, node: Node) -> bool:
-    """Whether an existing node may sit in a slot (unknown objects and references always may)."""
-    node_type = node.type
-    if isinstance(node, Ref) or node_type is None or isinstance(node, Node) and node.category == "unknown":
-        return True
-    if slot == "children" and parent:
-        owner = _resolve(doc.node_at(parent))
-        if owner.type is None:
-            return True
-        return node_type in child_types(owner.type) or node_type.name in owner.type.children
-    allowed = slot_types(doc, parent, slot)
-    return node_type in allowed
+    """Whether an existing node may sit in a slot: the rule book's answer (:func:`threedmf.model.rules.refusal`)."""
+    return rules.refusal(doc, parent, slot, node) is None
 
 
 # -- places relative to a selection ---------------------------------------------------
@@ -233,12 +201,8 @@ def wrapper_types(doc: Document, paths: Iterable[Path]) -> tuple[list[ObjectType
 
 
 def _member_ok(group: ObjectType, node: Node) -> bool:
-    if isinstance(node, Ref) or node.type is None:
-        return True
-    return node.type in member_types(group)
+    return rules.refusal_in(group, "members", node) is None
 
 
 def _child_ok(parent: ObjectType, node: Node) -> bool:
-    if isinstance(node, Ref) or node.type is None:
-        return True
-    return node.type in child_types(parent) or node.type.name in parent.children
+    return rules.refusal_in(parent, "children", node) is None

@@ -151,7 +151,11 @@ class UnknownNode(Node):
 
 
 def new(type_name: str, children: list[Node] | None = None, members: list[Node] | None = None, **fields: Any) -> Node:
-    """Make a node of a catalogue type with default fields, overriding some."""
+    """Make a node of a catalogue type with default fields, overriding some.
+
+    Derived fields (counts, a TriMesh's bounding box) are computed from the
+    values given, unless given themselves.
+    """
     t = CATALOGUE.lookup_name(type_name)
     if t is None:
         raise KeyError(f"no object type named {type_name!r}")
@@ -169,6 +173,11 @@ def new(type_name: str, children: list[Node] | None = None, members: list[Node] 
                 break
     node = Node(t, {k: values[k] for k in (layout.field_names if layout else ())} | {k: v for k, v in fields.items()},
                 children, members, layout=layout.name if layout else None)
+    if t.derived:  # counts and stored boxes true from the start; values given explicitly are kept
+        from .derived import refresh_all
+
+        refresh_all(node)
+        node.fields.update({k: v for k, v in fields.items() if k in t.derived})
     return node
 
 

@@ -288,6 +288,40 @@ CHECKS: dict[str, list[Check]] = {
 }
 
 
+def _check_stored_box(node: Node, deep: bool) -> Iterator[Issue]:
+    """A bounding box the file stores (declared in the catalogue) must be the box of its points."""
+    from .derived import stale_box
+
+    found = stale_box(node.type, node.fields)
+    if found is None:
+        return
+    spec, true = found
+    stored = tuple(node.fields[name] for name in spec.fields)
+    wanted = tuple(true[name] for name in spec.fields)
+    yield "warning", (f"{node.type_name} stored bounding box {'/'.join(spec.fields)} {_show(stored)} does not match its "
+                      f"{spec.points}, which give {_show(wanted)} (an edit recomputes it; a save keeps it as read)")
+
+
+def _show(values: tuple) -> str:
+    def one(v):
+        if isinstance(v, tuple):
+            return "(" + " ".join(f"{float(x):g}" for x in v) + ")"
+        return "empty" if v else "not empty"
+    return " ".join(one(v) for v in values)
+
+
+def _add_box_checks() -> None:
+    """Every type declaring a stored box gets its check (data in the catalogue, not per-type code here)."""
+    from .catalogue_data import CATALOGUE
+
+    for t in CATALOGUE:
+        if t.boxes:
+            CHECKS.setdefault(t.name, []).append(_check_stored_box)
+
+
+_add_box_checks()
+
+
 def check_node(node: Node, deep: bool = False) -> list[Issue]:
     checks = CHECKS.get(node.type.name) if node.type is not None else None
     if not checks or isinstance(node, (Ref, UnknownNode)) or node.raw is not None:

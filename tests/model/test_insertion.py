@@ -1,12 +1,14 @@
-"""Where objects may be added, pasted and wrapped: driven by the catalogue, agreeing with check_child."""
+"""Where objects may be added, pasted and wrapped: driven by the catalogue's rule book, agreeing with the commands."""
 from __future__ import annotations
 
 import pytest
 from threedmf.io import read
-from threedmf.model import CATALOGUE, new
-from threedmf.model.commands import CommandError, Insert, check_child
+from threedmf.model import CATALOGUE, Node, new
+from threedmf.model.commands import CommandError, History, Insert
 from threedmf.model.document import Document
 from threedmf.model.insertion import (
+    GROUP_MEMBERS,
+    accepts,
     allowed_children,
     allowed_members,
     by_category,
@@ -26,16 +28,23 @@ def names(types) -> set[str]:
     return {t.name for t in types}
 
 
-def test_every_offered_child_is_accepted_by_check_child():
+def test_every_offered_child_and_member_is_accepted_by_insert():
     for parent_type in CATALOGUE:
-        if not parent_type.layouts and parent_type.category == "structure":
-            continue
-        try:
-            parent = new(parent_type.name)
-        except KeyError:
-            continue
-        for t in allowed_children(parent):
-            check_child(parent, new(t.name))  # raises CommandError if the two disagree
+        parent = Node(parent_type)
+        for slot, offered in (("children", allowed_children(parent)), ("members", allowed_members(parent))):
+            for t in offered:
+                doc = Document(roots=[Node(parent_type)])
+                History(doc).push(Insert(("0",), slot, 0, new(t.name)))  # raises CommandError if the two disagree
+    for t in top_level_types():
+        History(Document()).push(Insert((), "roots", 0, new(t.name)))
+
+
+def test_group_members_table_derives_from_the_catalogue():
+    assert GROUP_MEMBERS["Group"] is None
+    assert GROUP_MEMBERS["LightGroup"] == frozenset({"light"})
+    assert GROUP_MEMBERS["InfoGroup"] == frozenset({"string"})
+    assert set(GROUP_MEMBERS) == {t.name for t in CATALOGUE if t.category == "group"}
+    assert all(GROUP_MEMBERS[t.name] == frozenset(t.members) for t in CATALOGUE if t.category == "group" and t.name != "Group")
 
 
 def test_children_come_from_the_catalogue_tables():
@@ -112,7 +121,10 @@ def test_wrappers_must_fit_both_the_place_and_the_objects():
     assert wrapper_types(doc, [("0",), ("0", "c0")]) == ([], [])
 
 
-def test_check_child_refuses_what_is_not_offered():
-    with pytest.raises(CommandError):
-        check_child(new("Box"), new("LightData"))
+def test_insert_refuses_what_is_not_offered_with_the_reason():
+    doc = Document(roots=[new("Box")])
+    assert not accepts(doc, ("0",), "children", new("LightData"))
+    with pytest.raises(CommandError, match="a LightData cannot be a child of a Box"):
+        History(doc).push(Insert(("0",), "children", 0, new("LightData")))
     assert "LightData" not in names(allowed_children(new("Box")))
+    assert doc.roots[0].children == []
