@@ -36,9 +36,8 @@ class Session(QObject):
         self.history = History(self.doc)
         self.undo_stack = HistoryStack(self.history, self)
         self.doc.subscribe(self._after)
-        self.selection = Selection()
-        self._selected_nodes: dict[Path, object] = {}  # path -> node, to drop paths that now name another object
-        self.selection.connect(self._on_selection)
+        self.selection = Selection(self.node_or_none)
+        self.selection.connect(self.selection_changed.emit)
         self.selection.connect_part(self.part_changed.emit)
         self.hidden: set[Path] = set()
 
@@ -58,17 +57,10 @@ class Session(QObject):
     def redo(self) -> None:
         self.history.redo()
 
-    def _on_selection(self, added, removed) -> None:
-        for path in removed:
-            self._selected_nodes.pop(path, None)
-        for path in added:
-            self._selected_nodes[path] = self.node_or_none(path)
-        self.selection_changed.emit(added, removed)
-
     def _after(self, change: Change) -> None:
         """The document changed (through any History on it): fix the selection and hidden set, then tell the views."""
         if change.structure:
-            self.selection.retain(lambda p: self.node_or_none(p) is self._selected_nodes.get(p, False))
+            self.selection.drop_stale()
             self.hidden = {p for p in self.hidden if self.exists(p)}
         self.changed.emit(change)
 

@@ -33,8 +33,21 @@ class PartRef:
     index: int
 
 
+_MISSING = object()
+
+
 class Selection:
-    def __init__(self) -> None:
+    """Selected paths (ordered, unique) and parts, reporting (added, removed) differences to listeners.
+
+    ``resolve(path)`` (the object a path names now, or None) lets the
+    selection remember which object each path named when it was selected,
+    so :meth:`drop_stale` can tell, after a structural edit, a path that
+    still names its object from one that now names another.
+    """
+
+    def __init__(self, resolve: Callable[[Path], object] | None = None) -> None:
+        self._resolve = resolve
+        self._nodes: dict[Path, object] = {}  # path -> what it named when selected
         self._paths: list[Path] = []
         self._parts: tuple[PartRef, ...] = ()
         self._listeners: list[Listener] = []
@@ -79,7 +92,13 @@ class Selection:
             return
         self._paths = new
         old_set, new_set = set(old), set(new)
-        self._emit(tuple(p for p in new if p not in old_set), tuple(p for p in old if p not in new_set))
+        added, removed = tuple(p for p in new if p not in old_set), tuple(p for p in old if p not in new_set)
+        for path in removed:
+            self._nodes.pop(path, None)
+        if self._resolve is not None:
+            for path in added:
+                self._nodes[path] = self._resolve(path)
+        self._emit(added, removed)
 
     def add(self, paths: Iterable[Path]) -> None:
         self.set(self._paths + [tuple(p) for p in paths])
@@ -93,14 +112,27 @@ class Selection:
         self.remove([path]) if path in self._paths else self.add([path])
 
     def clear(self) -> None:
-        self.set([])
-        self.set_part(None)
+        with self.batch():
+            self.set([])
+            self.set_part(None)
 
     def retain(self, keep: Callable[[Path], bool]) -> None:
         """Drop paths that no longer name an object (after a delete or move)."""
         self.set([p for p in self._paths if keep(p)])
         if self._parts and not all(keep(p.path) for p in self._parts):
             self.set_parts([p for p in self._parts if keep(p.path)])
+
+    def drop_stale(self) -> None:
+        """After a structural edit: drop paths (and parts) that now name another object or nothing.
+
+        A path that merely kept naming its object stays, even though other
+        paths shifted around it; without ``resolve`` nothing is dropped.
+        """
+        if self._resolve is None:
+            return
+        resolve, nodes = self._resolve, self._nodes
+        with self.batch():
+            self.retain(lambda p: resolve(p) is nodes.get(p, _MISSING))
 
     def set_part(self, part: PartRef | None) -> None:
         self.set_parts(() if part is None else (part,))

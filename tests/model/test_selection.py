@@ -108,3 +108,35 @@ def test_adding_a_second_part_is_reported_although_the_first_stays():
     sel.connect_part(seen.append)
     sel.click(("0",), b, extend=True)  # the overlay must redraw both faces
     assert sel.parts == (a, b) and seen == [a]
+
+
+def test_drop_stale_keeps_paths_that_still_name_their_object():
+    from threedmf.model.commands import Delete, History, Insert
+    from threedmf.model.document import Document
+    from threedmf.model.node import new
+
+    doc = Document(roots=[new("DisplayGroup", members=[new("Triangle"), new("DiffuseColor"), new("Box")])])
+
+    def resolve(path):
+        try:
+            return doc.node_at(path)
+        except (KeyError, IndexError, ValueError):
+            return None
+
+    sel = Selection(resolve)
+    log = []
+    sel.connect(lambda added, removed: log.append((added, removed)))
+    sel.set([("0", "m0"), ("0", "m2")])
+    sel.set_part(PartRef(("0", "m2"), "face", 0))
+    History(doc).push(Delete("0/m1"))
+    sel.drop_stale()
+    assert sel.paths == (("0", "m0"),) and sel.part is None  # 0/m2 names nothing now
+    assert log[-1] == ((), (("0", "m2"),))
+    sel.set([("0", "m1")])  # the Box, shifted up
+    History(doc).push(Insert("0", "members", 0, new("Triangle")))
+    sel.drop_stale()
+    assert sel.paths == ()  # 0/m1 is now the first Triangle, not the Box
+    blind = Selection()  # without resolve there is nothing to judge by: paths stay
+    blind.set([("5",)])
+    blind.drop_stale()
+    assert blind.paths == (("5",),)
