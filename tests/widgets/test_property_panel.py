@@ -107,8 +107,8 @@ def test_editor_kinds_come_from_the_catalogue(make_panel):
     expect = {
         "0": {"matrix": MatrixEditor}, "1": {"matrix": MatrixEditor}, "2": {"fill": EnumEditor},
         "3": {"receiveShadows": BoolEditor}, "4/c0": {"color": ColorEditor}, "5": {"string": StringEditor},
-        "6": {"numTriangles": ReadOnlyEditor, "triangles": ArrayEditor, "points": ArrayEditor, "bBoxEmpty": BoolEditor,
-              "bBoxMin": VectorEditor},
+        "6": {"numTriangles": ReadOnlyEditor, "triangles": ArrayEditor, "points": ArrayEditor,
+              "bBoxEmpty": ReadOnlyEditor, "bBoxMin": ReadOnlyEditor},  # the stored box follows the points
         "7": {"xOffset": NumberEditor, "width": NumberEditor, "image": RawEditor},
     }
     for path, kinds in expect.items():
