@@ -1,23 +1,39 @@
 """Short human-readable descriptions of nodes, and scene bounds.
 
 Used by ``3dmf info`` / ``3dmf tree`` and by the editor's tree view, so both
-describe objects the same way.
+describe objects the same way.  What to show is read off the catalogue's field
+declarations rather than kept per type: a geometry's points are its first
+point field, and an object's summary is the counts its arrays are sized by.
 """
 from __future__ import annotations
 
+import functools
 import itertools
+import re
 
 import numpy as np
 
+from .catalogue import RAGGED, Field, ObjectType
 from .node import Node, Ref, UnknownNode
 from .values import Ragged
 
-#: For each geometry type: how to get points whose hull contains it (object coordinates).
-_POINT_FIELDS = {
-    "Point": ("point",), "Line": ("vertices",), "Triangle": ("vertices",), "Polygon": ("vertices",),
-    "PolyLine": ("vertices",), "TriGrid": ("vertices",), "Mesh": ("vertices",), "TriMesh": ("points",),
-    "Polyhedron": ("vertices",), "Marker": ("location",), "PixmapMarker": ("position",),
-}
+_POINT_TYPES = ("Point3D", "RationalPoint4D")
+
+
+@functools.lru_cache(maxsize=None)
+def point_field(t: ObjectType) -> Field | None:
+    """The field holding a geometry's own points: its first point (or point array, or contour) field.
+
+    None for types described by axes (Box and the quadrics carry Vector3D
+    fields; their points follow from those) and for types with no points.
+    """
+    fields = list(t.all_fields.values())
+    if any(f.type == "Vector3D" for f in fields):
+        return None
+    for f in fields:
+        if f.type in _POINT_TYPES or (f.ragged is not None and RAGGED[f.ragged].element == "Point3D"):
+            return f
+    return None
 
 
 def geometry_points(node: Node) -> np.ndarray | None:
@@ -26,18 +42,20 @@ def geometry_points(node: Node) -> np.ndarray | None:
         return None
     f = node.fields
     name = node.type.name
-    if name in _POINT_FIELDS:
-        pts = np.asarray(f[_POINT_FIELDS[name][0]], np.float64).reshape(-1, 3)
-        return pts if len(pts) else None
-    if name == "GeneralPolygon":
-        c: Ragged = f["contours"]
-        return np.asarray(c.values, np.float64).reshape(-1, 3) if len(c.values) else None
-    if name in ("NURBCurve", "NURBPatch"):
-        p = np.asarray(f["points"], np.float64).reshape(-1, 4)
-        if not len(p):
+    spec = point_field(node.type)
+    if spec is not None:
+        value = f.get(spec.name)
+        if value is None:
             return None
-        w = np.where(p[:, 3] == 0, 1.0, p[:, 3])
-        return p[:, :3] / w[:, None]
+        if isinstance(value, Ragged):
+            value = value.values
+        if spec.type == "RationalPoint4D":
+            p = np.asarray(value, np.float64).reshape(-1, 4)
+            w = np.where(p[:, 3] == 0, 1.0, p[:, 3])
+            pts = p[:, :3] / w[:, None]
+        else:
+            pts = np.asarray(value, np.float64).reshape(-1, 3)
+        return pts if len(pts) else None
     origin = np.asarray(f.get("origin", (0, 0, 0)), np.float64)
     if name == "Box":
         axes = [np.asarray(f[k], np.float64) for k in ("orientation", "majorAxis", "minorAxis")]
@@ -78,15 +96,35 @@ def document_bounds(doc) -> tuple[np.ndarray, np.ndarray] | None:
     return lo, hi
 
 
-_COUNTS = {
-    "TriMesh": (("numPoints", "points"), ("numTriangles", "triangles"), ("numEdges", "edges")),
-    "Mesh": (("nVertices", "vertices"), ("nFaces", "faces"), ("nContours", "holes")),
-    "Polygon": (("nVertices", "vertices"),), "PolyLine": (("nVertices", "vertices"),),
-    "GeneralPolygon": (("nContours", "contours"),), "NURBCurve": (("nPoints", "points"), ("order", "order")),
-    "NURBPatch": (("numRows", "rows"), ("numColumns", "columns")), "TriGrid": (("numRows", "rows"), ("numColumns", "columns")),
-    "Polyhedron": (("numVertices", "vertices"), ("numTriangles", "triangles")),
-    "PixmapTexture": (("width", "wide"), ("height", "high")), "MipmapTexture": (("width", "wide"), ("height", "high")),
-}
+@functools.lru_cache(maxsize=None)
+def count_fields(t: ObjectType) -> tuple[tuple[str, str], ...]:
+    """(count field, word) pairs that summarise a geometry or texture: what its arrays are sized by.
+
+    A count that is an array's whole size is named after the array ("12 points"); one
+    among several (``nFaces+nContours``) after itself ("2 faces, 1 contours").  Point
+    arrays come first; an image is described by its width and height.
+    """
+    if t.category not in ("geometry", "texture") or not t.layouts:
+        return ()
+    fields = t.all_fields
+    arrays = [f for f in fields.values() if f.is_array]
+    arrays.sort(key=lambda f: f.type not in _POINT_TYPES)  # stable: points first, then field order
+    out: dict[str, str] = {}
+    for f in arrays:
+        if f.type == "RawData" and "width" in fields and "height" in fields:
+            out.setdefault("width", "wide")
+            out.setdefault("height", "high")
+            continue
+        names = [n for n in re.findall(r"[A-Za-z_]\w*", f.count) if n in fields]
+        for n in names:
+            out.setdefault(n, f.name if n == f.count else _word(n))
+    return tuple(out.items())
+
+
+def _word(count_name: str) -> str:
+    """``nFaces`` -> "faces", ``numRows`` -> "rows", ``uOrder`` -> "u order"."""
+    stem = re.sub(r"^(num|n)(?=[A-Z])", "", count_name)
+    return re.sub(r"(?<=[a-z])(?=[A-Z])", " ", stem).lower()
 
 
 def describe(node: Node, max_len: int = 60) -> str:
@@ -100,8 +138,9 @@ def describe(node: Node, max_len: int = 60) -> str:
         return f"unknown, {size} bytes kept verbatim"
     if node.type is None:
         return ""
-    if node.type.name in _COUNTS:
-        return ", ".join(f"{node.fields.get(k)} {word}" for k, word in _COUNTS[node.type.name] if k in node.fields)
+    counts = count_fields(node.type)
+    if counts:
+        return ", ".join(f"{node.fields.get(k)} {word}" for k, word in counts if k in node.fields)
     parts = []
     for name, value in node.fields.items():
         if isinstance(value, (np.ndarray, Ragged)):

@@ -44,7 +44,7 @@ from threedmf.model.commands import (
 from threedmf.model.node import Node, Ref
 from threedmf.model.paths import format_path
 from threedmf.model.pick import part_attribute_set
-from threedmf.model.scene.pixels import decode_image, encode_image
+from threedmf.model.scene.pixels import TEXTURE_TYPES, decode_image, encode_image
 
 from .field_editors import (
     ArrayEditor,
@@ -59,7 +59,6 @@ from .session_api import SessionAPI
 from .texture_view import IMAGE_TYPES, TextureView, load_rgba, rgba_to_qimage
 
 Path = tuple[str, ...]
-TEXTURE_TYPES = ("PixmapTexture", "MipmapTexture")
 #: Which array holds a picked part: by primitive type, or by Ragged record spec.
 PART_ARRAYS = {"vertex": ("Point3D", "RationalPoint4D", "RationalPoint3D"), "face": ("TriangleIndices", "MeshFaces", "Uns32x4"),
                "edge": ("TriMeshEdges", "IndexPair")}

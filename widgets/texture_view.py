@@ -12,9 +12,9 @@ from PySide6.QtGui import QImage, QPixmap
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 from threedmf.model.node import Node
 from threedmf.model.primitives import ENUM_NAMES
-from threedmf.model.scene.pixels import PixelError, decode_image
+from threedmf.model.scene.pixels import PIXMAP_TYPES, PixelError, decode_image
 
-IMAGE_TYPES = ("PixmapTexture", "MipmapTexture", "PixmapMarker")
+IMAGE_TYPES = PIXMAP_TYPES  # what the preview decodes, from the catalogue
 PREVIEW_SIZE = 192
 
 

@@ -8,7 +8,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..catalogue_data import CATALOGUE
 from ..node import Node
+
+#: Types whose image :func:`decode_image` reads: an ``image`` of ``rowBytes`` rows in a stated ``pixelType``
+#: (PixmapTexture, MipmapTexture, PixmapMarker).
+PIXMAP_TYPES: tuple[str, ...] = tuple(
+    t.name for t in CATALOGUE if {"image", "pixelType", "width", "height", "rowBytes"} <= t.all_fields.keys())
+#: Texture types with a layout (CompressedPixmapTexture has none: it is kept verbatim, never decoded or replaced).
+TEXTURE_TYPES: tuple[str, ...] = tuple(t.name for t in CATALOGUE if t.category == "texture" and t.layouts)
 
 BYTES_PER_PIXEL = {0: 4, 1: 4, 2: 2, 3: 2, 4: 2, 5: 3}
 
