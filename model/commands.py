@@ -399,7 +399,9 @@ class _TextureFields(SetFields):
 
     def do(self, doc: Document) -> Change:
         node = _target(doc.node_at(self.path))
-        if node.type_name not in ("PixmapTexture", "MipmapTexture"):
+        from .scene.pixels import TEXTURE_TYPES
+
+        if node.type_name not in TEXTURE_TYPES:
             raise CommandError(f"a {node.type_name} is not a texture")
         new = dict(self.new)
         if node.type_name == "MipmapTexture":

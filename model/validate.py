@@ -12,6 +12,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from .node import Node, Ref, UnknownNode
+from .scene.pixels import PIXMAP_TYPES
 from .values import Ragged
 
 EPS = 1e-12
@@ -282,9 +283,7 @@ CHECKS: dict[str, list[Check]] = {
     "FaceAttributeSetList": [_check_set_list],
     "VertexAttributeSetList": [_check_set_list],
     "GeometryAttributeSetList": [_check_set_list],
-    "PixmapTexture": [_check_pixmap],
-    "MipmapTexture": [_check_pixmap],
-    "PixmapMarker": [_check_pixmap],
+    **{name: [_check_pixmap] for name in PIXMAP_TYPES},
 }
 
 
