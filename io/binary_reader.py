@@ -166,15 +166,16 @@ class BinaryReader:
                 if depth == 0:
                     self.stop_at = pos
                     break
-                node = UnknownNode(code=signed32(code), raw=bytes(data[body:end]), byteorder=self._order, loc=pos)
+                scode = signed32(code)
+                node = UnknownNode(code=scode, name=self.types.get(scode) if scode < 0 else None, raw=bytes(data[body:end]),
+                                   byteorder=self._order, loc=pos)
                 node.layout = "truncated"
                 seq.add(node)
                 pos = end
                 break
             if code == C_ENDG:
                 here = seq.next_path()
-                seq.end(pos)
-                if size:
+                if seq.end(pos, data[body:obj_end], self._order) and size:
                     self.note(WARNING, f"EndGroup with {size} data bytes (ignored)", pos, here)
             elif code == C_TOC and depth == 0 and pos in self.toc_offsets:
                 if self.toc_index is None and not seq.open_groups:
@@ -332,6 +333,11 @@ class BinaryReader:
                 t = CATALOGUE.lookup_name(name)
                 if t is not None and not t.custom:
                     t = None
+        if code == C_TOC:  # a TableOfContents where the header's chain does not lead: structure, not an object
+            self.note(WARNING, "TableOfContents outside the header's chain kept verbatim", pos, path)
+            node = UnknownNode(code=code, raw=bytes(data[body:end]), byteorder=self._order, loc=pos)
+            self.by_offset[pos] = node
+            return node
         if code in (C_UKBN, C_UKTX):
             carrier = self._read_unknown_binary_carrier if code == C_UKBN else self._read_unknown_text_carrier
             node = carrier(pos, body, end, path)

@@ -142,7 +142,16 @@ class BinaryWriter:
         self.offsets.setdefault(key, self.pos)
         self.written.add(key)
         if node.members is not None:
+            if not node.boxed:
+                self._write_group(node, path)
+                return
+            # a group read as a container's root keeps its container: the container's end is what
+            # ends a group left open, so without it the group would swallow the objects after it
+            head = bytearray(8)
+            self.emit(head)
+            begin = self.pos
             self._write_group(node, path)
+            head[:] = self.hdr.pack(fourcc("cntr"), self.pos - begin)
             return
         if node.is_container:
             head = bytearray(8)  # size back-patched once the children are written

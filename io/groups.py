@@ -5,7 +5,7 @@ object, the objects after it up to the matching EndGroup are its members, and gr
 readers differ only in how they find the next object, so this one builder keeps the nesting, the
 paths of the objects it places, and the findings and repairs the digest asks for:
 
-* an EndGroup without a BeginGroup is kept as an object of its own (a save writes it back);
+* an EndGroup without a BeginGroup is kept verbatim (a save writes it back in a carrier);
 * groups still open at the end of the file or of their container are marked ``closed = False``
   (a save writes no EndGroup for them), with one finding each.
 """
@@ -13,10 +13,12 @@ from __future__ import annotations
 
 from typing import Callable
 
-from threedmf.model.catalogue_data import CATALOGUE
+from threedmf.model.catalogue import fourcc
 from threedmf.model.document import child_path
 from threedmf.model.findings import WARNING
-from threedmf.model.node import Node
+from threedmf.model.node import Node, UnknownNode
+
+_ENDG = fourcc("endg")
 
 Note = Callable[..., None]  # note(severity, message, offset, path)
 
@@ -62,16 +64,22 @@ class GroupSequence:
             self._lists.append(group.members)
             self._paths.append(path)
 
-    def end(self, at: int) -> None:
-        """An EndGroup: closes the innermost open group, or is kept as a stray object with a finding."""
+    def end(self, at: int, data: bytes = b"", byteorder: str = "big") -> bool:
+        """An EndGroup: closes the innermost open group (True), or is kept verbatim with a finding (False).
+
+        A stray EndGroup is file structure, not an object: it is kept as a verbatim object of type
+        'endg' (with any data bytes it had), so that a save carries it in an UnknownBinary wherever
+        it stands, instead of writing an EndGroup that would close some group on the next read.
+        """
         if self._open:
             self._open.pop()
             self._lists.pop()
             self._paths.pop()
-            return
+            return True
         path = self.next_path()
-        self._note(WARNING, "EndGroup without a matching BeginGroup (kept)", at, path)
-        self._lists[-1].append(Node(CATALOGUE["EndGroup"], {}, loc=at))
+        self._note(WARNING, "EndGroup without a matching BeginGroup (kept verbatim)", at, path)
+        self._lists[-1].append(UnknownNode(code=_ENDG, raw=bytes(data), byteorder=byteorder, loc=at))
+        return False
 
     def finish(self) -> list[Node]:
         """The scope's objects; groups left open are marked unclosed and reported where they began."""

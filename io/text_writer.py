@@ -132,6 +132,10 @@ class TextWriter:
             self.out.append(f"{ind}{self.labels[key]}:\n")
         self.written.add(key)
         if node.members is not None:
+            outer = ind
+            if node.boxed:  # a container's root keeps its container: its end is what ends a group left open
+                self.out.append(f"{outer}Container (\n")
+                ind, depth = ind + "\t", depth + 1
             self.out.append(f"{ind}BeginGroup (\n")
             self.write_plain(node, depth + 1, path)
             for i, child in enumerate(node.children):
@@ -141,6 +145,8 @@ class TextWriter:
                 self.write_node(member, depth + 1, path + (MEMBER_FMT % i,))
             if node.closed:
                 self.out.append(f"{ind}EndGroup ( )\n")
+            if node.boxed:
+                self.out.append(f"{outer})\n")
             return
         if node.is_container:
             self.out.append(f"{ind}Container (\n")
