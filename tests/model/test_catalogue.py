@@ -531,3 +531,54 @@ def test_attribute_array_size_is_20_plus_values():
     assert sum(len(p) for p in encode_layout(lay, values, ">", tm)) == 20 + 4 * 2 * 4 + 4  # 4 use bytes
     values.update(positionOfArray=0, values=np.zeros((1, 2), np.float32), useArray=np.ones(1, np.uint8))
     assert sum(len(p) for p in encode_layout(lay, values, ">", tm)) == 20 + 8 + 1
+
+
+# ------------------------------------------------------------------------------------------------
+# the editing rule book (§1.4, §1.5, §4.2, §4.6, §4.13, §4.14) and derived fields
+
+def test_every_type_has_a_known_placement_and_file_structure_is_never_placed():
+    from threedmf.model.catalogue import PLACEMENTS
+
+    assert {t.placement for t in CATALOGUE} <= set(PLACEMENTS)
+    structure = {t.name for t in CATALOGUE if t.placement == "structure"}
+    assert STRUCTURAL | {"Type", "MacintoshPath", "UnixPath"} == structure
+    assert {t.name for t in CATALOGUE if t.placement == "verbatim"} == {"UnknownText", "UnknownBinary"}
+
+
+def test_group_kinds_declare_their_members_from_the_digest():
+    members = {t.name: set(t.members) for t in CATALOGUE if t.category == "group"}
+    assert members["Group"] == {"*"}
+    assert members["LightGroup"] == {"light"} and members["InfoGroup"] == {"string"}
+    drawables = {"geometry", "group", "transform", "style", "shader", "AttributeSet"}
+    for kind in ("DisplayGroup", "OrderedDisplayGroup", "IOProxyDisplayGroup"):
+        assert drawables <= members[kind]
+    assert all(t.members_text for t in CATALOGUE if t.category == "group")
+    assert not [t.name for t in CATALOGUE if t.members and t.category != "group"]
+
+
+def test_attached_types_are_listed_as_someones_child():
+    listed = {name for t in CATALOGUE for name in t.children}
+    attached = {t.name for t in CATALOGUE if t.placement == "attached"}
+    assert attached <= listed, attached - listed
+    assert {"Caps", "MeshCorners", "MeshEdges", "DisplayGroupState", "DisplayGroupBBox", "LightData", "CameraPlacement",
+            "Shader", "DiffuseColor", "TopCapAttributeSet", "FaceAttributeSetList", "ShaderTransform"} <= attached
+    assert all("AttributeSet" in t.children for t in CATALOGUE if t.category == "geometry"), "§4.6: on any geometry"
+
+
+def test_a_misspelt_rule_is_refused_when_the_catalogue_is_built():
+    from threedmf.model.catalogue import Catalogue, ObjectType
+
+    with pytest.raises(ValueError, match="child 'Bxo'"):
+        Catalogue([ObjectType("A", None, "geometry", children=("Bxo",))])
+    with pytest.raises(ValueError, match="member kind"):
+        Catalogue([ObjectType("G", None, "group", members=("lihgt",))])
+    with pytest.raises(ValueError, match="placement"):
+        Catalogue([ObjectType("A", None, "geometry", placement="floating")])
+
+
+def test_the_trimesh_box_is_declared_derived_from_its_points():
+    t = CATALOGUE["TriMesh"]
+    assert [(b.points, b.min, b.max, b.empty) for b in t.boxes] == [("points", "bBoxMin", "bBoxMax", "bBoxEmpty")]
+    assert {t.derived[n] for n in ("bBoxMin", "bBoxMax", "bBoxEmpty", "numPoints")} == {"points"}
+    assert t.defaults()["bBoxEmpty"] == 1, "a new TriMesh has no points: its box is marked empty"
+    assert [x.name for x in CATALOGUE if x.boxes] == ["TriMesh"]

@@ -141,3 +141,75 @@ def test_a_move_into_a_later_siblings_subtree_finds_its_destination_and_undoes()
     with pytest.raises(CommandError):
         history.push(Move("0", ("1", "m0"), "members", 5))
     assert len(doc.roots) == 3
+
+
+# -- stored values derived from others stay true (bounding boxes, counts) ---------------------------
+
+def test_editing_points_recomputes_the_stored_box_and_undo_restores_the_old_one():
+    doc, history = fresh()
+    mesh = doc.node_at("0/m1")
+    stored = (mesh["bBoxMin"], mesh["bBoxMax"], mesh["bBoxEmpty"])
+    history.push(SetArrayElements("0/m1", "points", [1], [[4, -2, 7]]))
+    assert (mesh["bBoxMin"], mesh["bBoxMax"], mesh["bBoxEmpty"]) == ((0.0, -2.0, 0.0), (4.0, 1.0, 7.0), 0)
+    history.undo()
+    assert (mesh["bBoxMin"], mesh["bBoxMax"], mesh["bBoxEmpty"]) == stored
+    assert first_difference(doc, read_bytes(SRC)) is None
+    history.push(SetFields("0/m1", {"points": np.zeros((0, 3), np.float32), "triangles": np.zeros((0, 3), np.uint32)}))
+    assert mesh["bBoxEmpty"] == 1 and mesh["numPoints"] == 0 and mesh["numTriangles"] == 0
+    again = read_bytes(write_bytes(doc))
+    assert first_difference(doc, again) is None, "the edited object re-reads as it is held"
+    history.undo()
+    assert first_difference(doc, read_bytes(SRC)) is None
+
+
+def test_a_merged_drag_of_points_keeps_one_box_step():
+    doc, history = fresh()
+    for v in (2.0, 3.0, 5.0):
+        history.push(SetArrayElements("0/m1", "points", [0], [[v, v, v]], control="drag"))
+    assert len(history.done) == 1 and doc.node_at("0/m1")["bBoxMax"] == (5.0, 5.0, 5.0)
+    history.undo()
+    assert first_difference(doc, read_bytes(SRC)) is None
+    history.redo()
+    assert doc.node_at("0/m1")["bBoxMax"] == (5.0, 5.0, 5.0)
+
+
+def test_new_objects_have_true_boxes_and_counts():
+    from threedmf.model.derived import stale_box
+
+    empty = new("TriMesh")
+    assert empty["bBoxEmpty"] == 1 and stale_box(empty.type, empty.fields) is None
+    assert Node(CATALOGUE["TriMesh"])["bBoxEmpty"] == 1, "the catalogue default is an empty box"
+    made = new("TriMesh", points=np.array([[1, 2, 3], [-1, 5, 0]], np.float32))
+    assert (made["bBoxMin"], made["bBoxMax"], made["bBoxEmpty"], made["numPoints"]) == ((-1.0, 2.0, 0.0), (1.0, 5.0, 3.0), 0, 2)
+    kept = new("TriMesh", points=np.zeros((1, 3), np.float32), bBoxMax=(9.0, 9.0, 9.0))
+    assert kept["bBoxMax"] == (9.0, 9.0, 9.0), "a value given explicitly is kept"
+
+
+def test_validate_reports_a_stored_box_that_does_not_match_its_points():
+    doc = read_bytes(SRC.replace(b"0 0 0 1 1 0 False", b"0 0 0 1 3 0 False"))
+    boxes = [f for f in doc.findings if "bounding box" in f.message]
+    assert len(boxes) == 1 and boxes[0].severity == "warning" and boxes[0].path == "0/m1"
+    assert not [f for f in read_bytes(SRC).findings if "bounding box" in f.message]
+    history = History(doc)
+    history.push(SetArrayElements("0/m1", "points", [0], [[0, 0, 0]]))
+    from threedmf.model.validate import check_node
+
+    assert not [m for _, m in check_node(doc.node_at("0/m1")) if "bounding box" in m]
+
+
+def test_refusals_carry_the_rule_books_reason_and_change_nothing():
+    doc, history = fresh()
+    before = write_bytes(doc)
+    for command, reason in (
+        (Insert((), "roots", 0, Node(CATALOGUE["3DMetafile"])), "file structure"),
+        (Insert("0", "members", 0, new("Caps")), "cannot be a member of a DisplayGroup"),
+        (Insert((), "roots", 0, new("Caps")), "cannot be at the top level"),
+        (Insert("0", "members", 0, [new("Box"), new("AmbientLight")]), "an AmbientLight cannot be a member"),
+        (Move("1", "0/m0", "members", 0), "a Box is not a group"),
+        (Wrap("0/m0", 2, new("LightGroup")), "cannot be a member of a LightGroup"),
+        (Wrap("0/m0", 1, new("Caps")), "cannot be a member of a DisplayGroup"),
+    ):
+        with pytest.raises(CommandError, match=reason):
+            history.push(command)
+        assert write_bytes(doc) == before, command.text
+    assert history.done == []
