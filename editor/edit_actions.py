@@ -3,7 +3,8 @@
 Every operation is one undo step (several selected objects make one
 ``Batch``), goes through ``session.push`` so a refused edit reaches the
 status bar, and selects what it produced.  Which types can be added or wrap
-the selection comes from :mod:`threedmf.model.insertion` (the catalogue),
+the selection comes from :mod:`threedmf.model.insertion`, and every refusal
+from the one rule book (:mod:`threedmf.model.rules`, data in the catalogue),
 never from per-type code here.  The QActions built here serve the Edit menu
 and the object tree's context menu alike.
 """
@@ -14,7 +15,7 @@ from collections.abc import Callable, Iterable
 from PySide6.QtCore import QObject, Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QMenu, QMessageBox, QWidget
-from threedmf.model import insertion
+from threedmf.model import insertion, rules
 from threedmf.model.commands import (
     Batch,
     Command,
@@ -163,15 +164,19 @@ class EditActions(QObject):
 
     def add(self, type_name: str, kind: str | None = None) -> bool:
         """Add a new object of a catalogue type at the first (or the ``kind``) place the selection allows it."""
-        for target in self.targets():
-            if (kind is None or target.kind == kind) and any(t.name == type_name for t in target.types):
+        targets = [t for t in self.targets() if kind is None or t.kind == kind]
+        for target in targets:
+            if any(t.name == type_name for t in target.types):
                 node = new(type_name)
                 command = Insert(target.parent, target.slot, target.index, node, text=f"Add {type_name}")
                 if self.session.push(command):
                     self._select_nodes([node])
                     return True
                 return False
-        self.session.refused.emit(f"a {type_name} cannot be added there")
+        reason = None
+        if targets:  # the rule book's reason for the first place asked about
+            reason = rules.refusal(self.session.doc, targets[0].parent, targets[0].slot, new(type_name))
+        self.session.refused.emit(reason or f"a {type_name} cannot be added there")
         return False
 
     def delete(self, text: str = "Delete") -> bool:
@@ -227,14 +232,14 @@ class EditActions(QObject):
         if run is None:
             self.session.refused.emit("select consecutive objects with one parent to wrap them")
             return False
-        groups, containers = insertion.wrapper_types(doc, paths)
-        names = [t.name for t in groups + containers]
         if type_name is None:
+            groups, _ = insertion.wrapper_types(doc, paths)
+            names = [t.name for t in groups]
             type_name = "DisplayGroup" if "DisplayGroup" in names else (groups[0].name if groups else None)
-        if type_name is None or type_name not in names:
-            self.session.refused.emit(f"the selection cannot be wrapped in a {type_name or 'group'} here")
+        if type_name is None:
+            self.session.refused.emit("no kind of group can hold the selection here")
             return False
-        wrapper = new(type_name)
+        wrapper = new(type_name)  # any other refusal comes from the Wrap command, with the rule book's reason
         if self._push(lambda: Wrap(run[0], run[1], wrapper)):
             self._select_nodes([wrapper])
             return True

@@ -72,7 +72,7 @@ def test_add_menu_lists_catalogue_types_by_category(edit, qtbot):
 def test_add_refuses_a_type_the_place_does_not_allow(edit):
     edit.session.select([("1", "m1")])  # a Box: children are attribute sets and elements, siblings drawables
     assert not edit.add("LightData")
-    assert edit.refusals and "cannot be added" in edit.refusals[-1]
+    assert edit.refusals and edit.refusals[-1].startswith("a LightData cannot be a child of a Box (allowed:")
     assert edit.add("AttributeSet", "child")
     assert types(edit.session.doc.node_at(("1", "m1")).children) == ["AttributeSet"]
 
@@ -150,3 +150,31 @@ def test_move_up_and_down(edit):
 def test_context_actions_include_the_submenus(edit):
     texts = [a.text() for a in edit.context_actions() if not a.isSeparator()]
     assert "&Add" in texts and "&Delete" in texts and "Wrap &In" in texts
+
+
+def test_menus_offer_what_the_rule_book_accepts(edit):
+    from threedmf.model import CATALOGUE, insertion, rules
+
+    doc = edit.session.doc
+    for selected in (None, ("0",), ("1",), ("1", "m1"), ("2",)):
+        edit.session.select([selected] if selected else [])
+        for target in edit.targets():
+            offered = {t.name for t in target.types}
+            accepted = {t.name for t in CATALOGUE if insertion.creatable(t)
+                        and rules.refusal(doc, target.parent, target.slot, new(t.name)) is None}
+            assert offered == accepted, (selected, target.kind)
+
+
+def test_paste_and_wrap_refusals_carry_the_rule_books_reason(edit):
+    session = edit.session
+    session.doc.roots.append(new("LightGroup"))
+    session.select([("3",)])  # a LightGroup: pasted objects go in as members
+    before = [types(n.members or []) for n in session.doc.roots]
+    assert not edit.paste("3DMetafile ( 1 6 Normal toc> )\nBox ( )\n")
+    assert "a Box cannot be a member of a LightGroup (it takes lights only)" in edit.refusals[-1]
+    assert [types(n.members or []) for n in session.doc.roots] == before and session.undo_stack.count() == 0
+    assert edit.paste("3DMetafile ( 1 6 Normal toc> )\nPointLight ( 0 0 0 None False )\n")
+    assert types(session.doc.node_at(("3",)).members) == ["PointLight"]
+    session.select([("1", "m1")])
+    assert not edit.wrap("LightGroup")
+    assert "a Box cannot be a member of a LightGroup" in edit.refusals[-1]
