@@ -223,6 +223,7 @@ def cmd_tree(args) -> int:
     doc = _load(args.file)
     if doc is None:
         return EXIT_ERRORS
+    from threedmf.model.paths import parse_step
     from threedmf.model.summary import describe
 
     lines = []
@@ -231,7 +232,7 @@ def cmd_tree(args) -> int:
         if args.depth is not None and depth > args.depth:
             continue
         step = path[-1]
-        role = "" if step.isdigit() else ("member " if step[0] == "m" else "")
+        role = "member " if parse_step(step)[0] == "members" else ""
         label = f"{node.label}: " if node.label else ""
         summary = describe(node)
         lines.append(f"{'  ' * depth}{role}{label}{node.type_name}{'  ' + summary if summary else ''}")
@@ -245,6 +246,7 @@ def cmd_tree(args) -> int:
 def cmd_validate(args) -> int:
     from threedmf.io import ThreeDMFError, read
     from threedmf.model.findings import ERROR, Finding, Location
+    from threedmf.model.paths import format_path
     from threedmf.model.validate import validate
 
     any_errors = False
@@ -258,7 +260,7 @@ def cmd_validate(args) -> int:
         findings = list(doc.findings)
         seen = {(f.path, f.message) for f in findings}
         for p, node, severity, message in validate(doc, deep=True):
-            key = ("/".join(p), message)
+            key = (format_path(p), message)
             if key not in seen:  # checks skipped on open because the mesh is large
                 loc = _location_of(doc, node)
                 findings.append(Finding(severity, message, key[0], loc if loc is not None else Location()))
@@ -400,7 +402,9 @@ def format_hit(hit) -> str:
     vertices = f" vertices {','.join(map(str, hit.vertices))}" if hit.vertices else ""
     pid = "-" if hit.pick_id is None else str(hit.pick_id)
     x, y, z = hit.position
-    return f"{'/'.join(hit.path)}\t{hit.type_name}\tpick_id {pid}\t{part}{vertices}\tat {x:.6g} {y:.6g} {z:.6g}\tdistance {hit.distance:.6g}"
+    from threedmf.model.paths import format_path
+
+    return f"{format_path(hit.path)}\t{hit.type_name}\tpick_id {pid}\t{part}{vertices}\tat {x:.6g} {y:.6g} {z:.6g}\tdistance {hit.distance:.6g}"
 
 
 def cmd_edit(args) -> int:

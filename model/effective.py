@@ -37,6 +37,7 @@ from .catalogue_data import CATALOGUE
 from .commands import Batch, Command, Delete, Insert, clone
 from .document import Document, Path
 from .node import Node, Ref, new
+from .paths import CHILD_FMT
 # the module (``threedmf.model.scene.evaluate``; the package attribute of that name is the function)
 ev = importlib.import_module(".scene.evaluate", __package__)
 
@@ -242,7 +243,7 @@ def revert(doc: Document, path: Path, type_name: str) -> Command:
         if len(doomed) == len(set_node.children):
             deletes.append(Delete(set_path))
         else:
-            deletes.extend(Delete(set_path + (f"c{i}",)) for i in doomed)
+            deletes.extend(Delete(set_path + (CHILD_FMT % i,)) for i in doomed)
     if not deletes:
         raise ValueError(f"{type_name} is not set on this object")
     # Delete from the end so earlier paths stay valid while the batch runs.

@@ -31,6 +31,7 @@ from typing import Iterable
 
 import numpy as np
 
+from .paths import CHILD_FMT, REF, format_path
 from .scene.drawitem import DrawItem, Scene
 from .scene.tessellate import FACETED  # noqa: F401 - geometry with faces, edges and vertices of its own (a forced part mode applies)
 
@@ -58,7 +59,7 @@ class Hit:
 
     def as_dict(self) -> dict:
         """The JSON form ``3dmf pick --json`` prints."""
-        return {"path": "/".join(self.path), "type": self.type_name, "pick_id": self.pick_id, "part": self.part,
+        return {"path": format_path(self.path), "type": self.type_name, "pick_id": self.pick_id, "part": self.part,
                 "index": self.index, "vertices": list(self.vertices), "position": [float(v) for v in self.position],
                 "distance": float(self.distance)}
 
@@ -525,6 +526,6 @@ def part_attribute_set(node, path: tuple[str, ...], kind: str, index: int) -> tu
         position = set_list_members(target).get(int(index))
         if position is None:
             return None
-        step = path + (f"c{i}",) + (("r",) if target is not child else ())
-        return step + (f"c{position}",)
+        step = path + (CHILD_FMT % i,) + ((REF,) if target is not child else ())
+        return step + (CHILD_FMT % position,)
     return None

@@ -34,6 +34,7 @@ from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import QMenu, QToolBar, QVBoxLayout, QWidget
 from pyvistaqt import QtInteractor
 from threedmf.model.commands import Change
+from threedmf.model.paths import format_path
 from threedmf.model.scene.incremental import SceneCache
 
 from .highlight import SelectionHighlight
@@ -768,7 +769,7 @@ class SceneView(QWidget):
         for action in self._camera_group.actions():
             self._camera_group.removeAction(action)
         for i, cam in enumerate(cams):
-            where = "/".join(cam.path) or "?"
+            where = format_path(cam.path) or "?"
             action = QAction(f"{i + 1}: {cam.kind} camera at {where}", self, checkable=True)
             action.setData(i)
             action.triggered.connect(lambda _=False, n=i: self.use_camera(n))

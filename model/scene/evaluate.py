@@ -39,6 +39,7 @@ import numpy as np
 
 from ..findings import ERROR, INFO, WARNING, Finding
 from ..node import Node, Ref, UnknownNode
+from ..paths import format_path
 from .drawitem import CameraItem, DrawItem, LightItem, Material, Scene
 from .pixels import PixelError, decode_bitmap, decode_image
 from .tessellate import TESSELLATORS, TRIANGLE_BUDGET, Piece, Subdivision, cap_pieces, trimesh_edges
@@ -255,7 +256,7 @@ class Traversal:
 
     def finding(self, severity: str, node: Node | None, path: Path, message: str) -> None:
         what = node.type_name if node is not None else "object"
-        self.scene.findings.append(Finding(severity, f"{what}: {message}", "/".join(path)))
+        self.scene.findings.append(Finding(severity, f"{what}: {message}", format_path(path)))
 
     # -- geometry ----------------------------------------------------------------------------
     def geometry(self, node: Node, path: Path, state: State) -> None:

@@ -27,6 +27,7 @@ import numpy as np
 
 from ..compare import values_equal
 from ..node import Node, Ref
+from ..paths import ROOT_FMT
 from .drawitem import Scene
 from .evaluate import State, Traversal
 
@@ -136,7 +137,7 @@ def _evaluate_root(node, index: int, before: State, context: _Context) -> _Root:
     prior_cameras, prior_size = context.cameras, context.image_size
     scene = Scene(cameras=list(prior_cameras), image_size=prior_size)
     state = before.copy()
-    Traversal(scene=scene).visit(node, (str(index),), state)
+    Traversal(scene=scene).visit(node, (ROOT_FMT % index,), state)
     own_size = scene.image_size if scene.image_size != prior_size else None
     return _Root(node, before.copy(), state, scene.items, scene.lights, scene.cameras[len(prior_cameras):],
                  scene.findings, own_size, scene.clear_color, has_refs=_has_refs(node))
