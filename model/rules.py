@@ -43,6 +43,7 @@ from .catalogue import ObjectType
 from .catalogue_data import CATALOGUE
 from .document import Document, Path
 from .node import Node, Ref
+from .paths import format_path
 
 SLOTS = ("roots", "children", "members")
 
@@ -62,7 +63,7 @@ def refusal(doc: Document, parent: Path, slot: str, node: Node) -> str | None:
     try:
         owner = doc.node_at(tuple(parent))
     except (KeyError, IndexError, ValueError):
-        return f"nothing at {'/'.join(parent)}"
+        return f"nothing at {format_path(parent)}"
     return refusal_in(owner, slot, node)
 
 
@@ -130,11 +131,6 @@ def type_refusal(owner: ObjectType | None, slot: str, t: ObjectType) -> str | No
             + (f" (allowed: {', '.join(sorted(allowed))}, custom elements)" if allowed
                else " (it takes no children)" if owner.placement == "structure"
                else " (it takes custom elements only)"))
-
-
-def allowed(doc: Document, parent: Path, slot: str, node: Node) -> bool:
-    """Whether :func:`refusal` lets the node go there."""
-    return refusal(doc, parent, slot, node) is None
 
 
 def _under_unknown(node: Node) -> str | None:
