@@ -43,12 +43,12 @@ from .catalogue import ObjectType
 from .catalogue_data import CATALOGUE
 from .document import Document, Path
 from .node import Node, Ref
-from .paths import format_path
+from .paths import format_path, parse_path
 
 SLOTS = ("roots", "children", "members")
 
 
-def refusal(doc: Document, parent: Path, slot: str, node: Node) -> str | None:
+def refusal(doc: Document, parent: Path | str, slot: str, node: Node) -> str | None:
     """Why ``node`` may not go into ``slot`` of the object at ``parent``; None when it may.
 
     The index within the slot is not judged (every position of a list is the
@@ -56,12 +56,13 @@ def refusal(doc: Document, parent: Path, slot: str, node: Node) -> str | None:
     """
     if slot not in SLOTS:
         return f"there is no slot {slot!r} (the slots are {', '.join(SLOTS)})"
+    parent = parse_path(parent)  # a tuple or "3/m5/c1", as the commands take it
     if not parent:
         return refusal_in(None, "roots", node)
     if slot == "roots":
         return "only the top level (the empty path) has the slot 'roots'"
     try:
-        owner = doc.node_at(tuple(parent))
+        owner = doc.node_at(parent)
     except (KeyError, IndexError, ValueError):
         return f"nothing at {format_path(parent)}"
     return refusal_in(owner, slot, node)
@@ -80,7 +81,7 @@ def refusal_in(owner: Node | ObjectType | None, slot: str, node: Node) -> str | 
         if isinstance(owner, Ref):
             return f"an unresolved Reference has no {slot} of its own"
         if slot == "members" and owner.members is None:
-            return f"a {owner.type_name} is not a group; it has no members"
+            return f"{_article(owner.type_name)} is not a group; it has no members"
         if owner.type is None or owner.category == "unknown":
             return _under_unknown(node)
         owner = owner.type
