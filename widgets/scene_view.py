@@ -9,7 +9,8 @@ event-loop turn (a spin-box drag) is done once, in a zero-delay timer, and
 followed by exactly one synchronous VTK render.
 
 A big new document (``replaced``) is evaluated and its actors made in a
-worker thread (SceneBuilder.prepare), so opening 100k objects does not freeze
+worker thread (SceneBuilder.prepare, run as a :class:`~.background.Task`,
+the helper the loader and the pick-index warm-up use too), so opening 100k objects does not freeze
 the window: the view is empty meanwhile (``building`` is True), then the
 actors are installed and one frame rendered (``build_finished``).  Edits that
 arrive during the build are applied after it; a newer document supersedes it.
@@ -26,6 +27,7 @@ import sys
 import threading
 import time
 from contextlib import contextmanager
+from functools import partial
 
 import numpy as np
 import vtk
@@ -37,9 +39,11 @@ from threedmf.model.commands import Change
 from threedmf.model.paths import format_path
 from threedmf.model.scene.incremental import SceneCache
 
+from .background import Control, Task
 from .highlight import SelectionHighlight
 from .offscreen import DEFAULT_BACKGROUND
-from .scene_builder import Cancelled, SceneBuilder
+from .scene_builder import SceneBuilder
+from .session_api import SessionAPI
 from .scene_vtk import VIEWS, numpy_image, set_camera
 from .view_picking import PickController
 
@@ -65,24 +69,6 @@ def is_large(doc, nodes: int = BACKGROUND_NODES, values: int = BACKGROUND_VALUES
     return False
 
 
-class _BuildRelay(QObject):
-    """Carries a worker's result to the UI thread (a queued signal); outlives the view if need be."""
-
-    done = Signal(int, object)  # build id, Prepared or the exception that stopped it
-
-
-class _Build:
-    """One background build: its id, how to stop it, and its result once made."""
-
-    def __init__(self, build_id: int, relay: _BuildRelay):
-        self.id = build_id
-        self.relay = relay
-        self.cancel = threading.Event()
-        self.result = None  # Prepared or an exception, set by the worker before it signals
-        self.thread: threading.Thread | None = None
-
-
-_ABANDONED: list[_Build] = []  # superseded builds still running: their relays must not die in the worker
 BUILD_SWITCH_INTERVAL = 1e-5  # seconds; see _prompt_switching
 _switching = {"depth": 0, "saved": None}
 _switching_lock = threading.Lock()
@@ -112,33 +98,32 @@ def _prompt_switching():
                 sys.setswitchinterval(_switching["saved"])
 
 
-def _build_in_background(builder: SceneBuilder, doc, build: _Build) -> None:
-    """Worker thread: evaluate the document and make its actors; no renderer is touched.
+def build_job(builder: SceneBuilder, doc):
+    """The work of a background build (a Task's job): evaluate the document and make its actors; no renderer is touched.
 
     The cyclic collector is paused meanwhile and the new objects frozen after (as the reader does):
     a full collection over a million new scene objects holds the GIL, and so freezes the window,
     for 150-250 ms each time.  Draw items hold no reference cycles; reference counting frees them.
+    A cancelled build stops between actors (``Cancelled``) and delivers nothing.
     """
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
-        with _prompt_switching():
-            cache = SceneCache()
-            scene = cache.evaluate(doc)
-            if build.cancel.is_set():
-                return
-            build.result = builder.prepare(scene, build.cancel.is_set)
-            build.result.cache = cache
-    except Cancelled:
-        return
-    except Exception as exc:  # an edit raced the evaluation, or a defect: the UI thread builds instead
-        build.result = exc
-    finally:
-        gc.freeze()
-        if was_enabled:
-            gc.enable()
-    if not build.cancel.is_set():
-        build.relay.done.emit(build.id, build.result)
+
+    def job(control: Control):
+        was_enabled = gc.isenabled()
+        gc.disable()
+        try:
+            with _prompt_switching():
+                cache = SceneCache()
+                scene = cache.evaluate(doc)
+                control.check()
+                prepared = builder.prepare(scene, lambda: control.cancelled)
+                prepared.cache = cache
+                return prepared
+        finally:
+            gc.freeze()
+            if was_enabled:
+                gc.enable()
+
+    return job
 
 
 UPLOAD_BATCH = 60_000  # cells uploaded to the GPU per event-loop turn when a big scene first appears
@@ -163,7 +148,7 @@ class SceneView(QWidget):
     build_started = Signal()  # a new document is being built in the background (the view is empty meanwhile)
     build_finished = Signal()  # ... and is now drawn
 
-    def __init__(self, session, parent: QWidget | None = None):
+    def __init__(self, session: SessionAPI, parent: QWidget | None = None):
         super().__init__(parent)
         self.setObjectName("sceneView")
         self.session = session
@@ -187,8 +172,7 @@ class SceneView(QWidget):
         self._camera_index: int | None = None
         self.building = False  # a background build of the session's document is running
         self.background_builds = True  # False: always build on the UI thread
-        self._build: _Build | None = None
-        self._build_ids = 0
+        self._build: Task | None = None
         self._after_build: str | None = None  # work requested during the build, done after it
         self._staging = None  # (scene, actor batches) still to upload after a background build
         self._changes = Change()  # what the edits since the last update touched
@@ -328,20 +312,17 @@ class SceneView(QWidget):
         # the old actors go at once: picking them would name paths of the previous document
         self.builder.clear()
         self.highlight.show(self.session.selection.paths)
-        self._build_ids += 1
-        build = _Build(self._build_ids, _BuildRelay())
-        build.relay.done.connect(self._on_built)
-        build.thread = threading.Thread(target=_build_in_background, args=(self.builder, self.session.doc, build),
-                                        name="SceneView build", daemon=True)
+        build = Task(build_job(self.builder, self.session.doc), name="SceneView build")
+        build.succeeded.connect(partial(self._on_built, build))
+        build.failed.connect(partial(self._on_built, build))  # an edit raced the evaluation, or a defect: built here
         self._build, self.building, self._after_build = build, True, None
         self._render()  # before the worker starts: a frame's Python callbacks would share the GIL with it
-        build.thread.start()
+        build.start()
         self.build_started.emit()
 
-    def _on_built(self, build_id: int, result, staged: bool = True) -> None:
-        """The worker's result (queued to the UI thread): install it unless a newer build replaced it."""
-        build = self._build
-        if build is None or build.id != build_id:
+    def _on_built(self, build: Task, result) -> None:
+        """The worker's result (on the UI thread): install it unless a newer build replaced it."""
+        if build is not self._build:
             return
         self._build = None
         if result is None or isinstance(result, BaseException):
@@ -357,11 +338,7 @@ class SceneView(QWidget):
         for batch in batches:
             for actor in batch:
                 actor.VisibilityOff()
-        if staged:
-            QTimer.singleShot(0, self._upload_next)
-        else:
-            while self._staging is not None:
-                self._upload_next()
+        QTimer.singleShot(0, self._upload_next)
 
     def _upload_next(self) -> None:
         """Upload one batch of a new scene's actors to the GPU, drawn in a tiny hidden viewport.
@@ -416,10 +393,11 @@ class SceneView(QWidget):
         build = self._build
         if build is None:
             return True
-        build.thread.join(timeout)
-        if build.thread.is_alive():
+        if not build.wait(None if timeout is None else int(timeout * 1000)):
             return False
-        self._on_built(build.id, build.result, staged=False)
+        build.deliver()  # now, not on the next event-loop turn
+        while self._staging is not None:
+            self._upload_next()
         return True
 
     def _abandon_build(self) -> None:
@@ -430,9 +408,7 @@ class SceneView(QWidget):
         build = self._build
         if build is None:
             return
-        build.cancel.set()
-        build.relay.done.disconnect(self._on_built)
-        _ABANDONED[:] = [b for b in _ABANDONED if b.thread.is_alive()] + [build]
+        build.cancel()  # it stops at its next check and delivers nothing
         self._build, self.building = None, False
 
     def _rebuild(self) -> None:

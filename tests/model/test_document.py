@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from threedmf.model import CATALOGUE, Document, Node, Ragged, Ref, UnknownNode, first_difference, new
+from threedmf.model.paths import format_path
 from threedmf.model.summary import describe, document_bounds
 from threedmf.model.validate import validate
 
@@ -19,10 +20,10 @@ def scene() -> Document:
 
 def test_walk_names_paths_like_the_readers():
     doc = scene()
-    paths = [("/".join(p), n.type_name) for p, n in doc.walk()]
+    paths = [(format_path(p), n.type_name) for p, n in doc.walk()]
     assert paths == [("0", "Box"), ("0/c0", "AttributeSet"), ("0/c0/c0", "DiffuseColor"), ("1", "DisplayGroup"),
                      ("1/c0", "DisplayGroupState"), ("1/m0", "Translate"), ("1/m1", "Reference")]
-    through = [("/".join(p), n.type_name) for p, n in doc.walk(follow_refs=True)]
+    through = [(format_path(p), n.type_name) for p, n in doc.walk(follow_refs=True)]
     assert ("1/m1/r", "Box") in through and ("1/m1/r/c0/c0", "DiffuseColor") in through
     assert doc.node_at("1/m1/r/c0") is doc.roots[0].children[0]
     assert doc.describe_path(("1", "m1", "r")) == "1:DisplayGroup/m1:Reference/r:Box"

@@ -19,6 +19,7 @@ from threedmf.model.commands import Delete, Insert, Move, SetField  # noqa: E402
 from threedmf.model.compare import first_difference  # noqa: E402
 from threedmf.model.document import Document  # noqa: E402
 from threedmf.model.node import Node, Ref, new  # noqa: E402
+from threedmf.model.paths import format_path  # noqa: E402
 from threedmf.widgets.tree_model import CHUNK, MIME_TYPE, DocumentTreeModel, FlatIndex  # noqa: E402
 
 pytestmark = pytest.mark.gui
@@ -77,7 +78,7 @@ def test_rows_are_the_documents_objects_and_references_name_their_definition(qtb
     for path, ref in refs:
         definition = first_real[id(ref.target)]
         assert model.definition_path(path) == definition
-        assert texts[path] == f"Reference → {ref.target.type_name} '{ref.target.label}' (defined at {'/'.join(definition)})"
+        assert texts[path] == f"Reference → {ref.target.type_name} '{ref.target.label}' (defined at {format_path(definition)})"
         assert not model.hasChildren(model.index_of(path))  # never expanded through (cycles)
     assert model.definition_path(("0", "m0")) is None
     # a path through a reference (a pick in the 3D view) finds the Reference row
