@@ -1,11 +1,13 @@
 """Reading a file off the UI thread, with progress and cancel.
 
-The worker reads the bytes itself in chunks (progress by file size), then
-parses them; the reader reports how far it has got every few hundred objects
-(progress by position in the file) and stops when the load is cancelled, so
-*cancel* releases the window at once and the worker ends soon after: the
-current document stays.  An injected reader (tests) that takes no progress
-argument is run silently, its result dropped if cancelled meanwhile.
+The job (a :class:`~threedmf.widgets.background.Task`, the helper the scene
+build and the pick-index warm-up use too) reads the bytes itself in chunks
+(progress by file size), then parses them; the reader reports how far it has
+got every few hundred objects (progress by position in the file) and stops
+when the load is cancelled, so *cancel* releases the window at once and the
+worker ends soon after: the current document stays.  An injected reader
+(tests) that takes no progress argument is run silently, its result dropped
+if cancelled meanwhile.
 """
 from __future__ import annotations
 
@@ -13,11 +15,12 @@ import os
 import time
 from collections.abc import Callable
 
-from PySide6.QtCore import QObject, QThread, QTimer, Signal
+from PySide6.QtCore import QObject, QTimer, Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QWidget
-from threedmf.model.document import Document
 from threedmf.io import ReadCancelled
+from threedmf.model.document import Document
 from threedmf.model.findings import ThreeDMFError
+from threedmf.widgets.background import Control, Task
 
 CHUNK = 4 << 20
 
@@ -33,82 +36,67 @@ def _default_reader(data: bytes, name: str, progress=None) -> Document:
 PARSE_REPORT_S = 0.1  # at most ten parse progress reports a second reach the UI thread
 
 
-class _Worker(QThread):
-    # Each signal carries the worker, so the Loader (living on the UI thread) gets them queued, as bound methods.
-    progress = Signal(object, object, object)  # worker, bytes read, file size (0 while parsing: busy)
-    parsed = Signal(object, object, object)  # worker, position reached by the parser, total
-    loaded = Signal(object, object)  # worker, Document
-    failed = Signal(object, str)  # worker, the reader's message with its location
+def load_job(path: str, reader: Reader) -> Callable[[Control], Document]:
+    """The work of one load, for a background Task: reports ("read", done, size) then ("parse", done, total)."""
 
-    def __init__(self, path: str, reader: Reader):
-        super().__init__()
-        self.path = path
-        self.reader = reader
-        self.cancelled = False
+    def job(control: Control) -> Document:
+        data = _read_bytes(path, control)
+        control.report(("read", 0, 0))  # all bytes in: the parse begins (busy until it reports)
+        doc = _parse(data, path, reader, control)
+        doc.path = path
+        return doc
 
-    def run(self) -> None:
-        try:
-            data = self._read_bytes()
-            if data is None:
-                return
-            self.progress.emit(self, 0, 0)
-            doc = self._parse(data)
-            doc.path = self.path
-        except ReadCancelled:
-            return  # the user cancelled: nothing to report, the window already moved on
-        except ThreeDMFError as exc:
-            self.failed.emit(self, _message(exc))
-            return
-        except Exception as exc:  # a defect must still reach the user as a message, not a traceback
-            self.failed.emit(self, f"internal error while reading ({type(exc).__name__}: {exc})")
-            return
-        if not self.cancelled:
-            self.loaded.emit(self, doc)
-
-    def _parse(self, data: bytes) -> Document:
-        if self.reader is not _default_reader:
-            return self.reader(data, self.path)
-        last = [0.0]
-
-        def progress(done: int, total: int) -> None:
-            if self.cancelled:
-                raise ReadCancelled()
-            now = time.monotonic()
-            if now - last[0] >= PARSE_REPORT_S:
-                last[0] = now
-                self.parsed.emit(self, done, total)
-
-        return self.reader(data, self.path, progress)
-
-    def _read_bytes(self) -> bytes | None:
-        try:
-            size = os.path.getsize(self.path)
-            if os.path.isdir(self.path):
-                raise IsADirectoryError
-            parts: list[bytes] = []
-            done = 0
-            with open(self.path, "rb") as fh:
-                while not self.cancelled:
-                    chunk = fh.read(CHUNK)
-                    if not chunk:
-                        return b"".join(parts)
-                    parts.append(chunk)
-                    done += len(chunk)
-                    self.progress.emit(self, done, size)
-            return None
-        except IsADirectoryError:
-            raise ThreeDMFError("is a folder, not a file") from None
-        except FileNotFoundError:
-            raise ThreeDMFError("no such file") from None
-        except PermissionError:
-            raise ThreeDMFError("permission denied") from None
-        except OSError as exc:
-            raise ThreeDMFError(f"cannot read ({exc.strerror or exc})") from None
+    return job
 
 
-def _message(exc: ThreeDMFError) -> str:
-    where = str(exc.location)
-    return f"{where}: {exc.message}" if where else exc.message
+def _parse(data: bytes, path: str, reader: Reader, control: Control) -> Document:
+    if reader is not _default_reader:
+        return reader(data, path)
+    last = [0.0]
+
+    def progress(done: int, total: int) -> None:
+        if control.cancelled:
+            raise ReadCancelled()
+        now = time.monotonic()
+        if now - last[0] >= PARSE_REPORT_S:
+            last[0] = now
+            control.report(("parse", done, total))
+
+    return reader(data, path, progress)
+
+
+def _read_bytes(path: str, control: Control) -> bytes:
+    try:
+        size = os.path.getsize(path)
+        if os.path.isdir(path):
+            raise IsADirectoryError
+        parts: list[bytes] = []
+        done = 0
+        with open(path, "rb") as fh:
+            while True:
+                control.check()
+                chunk = fh.read(CHUNK)
+                if not chunk:
+                    return b"".join(parts)
+                parts.append(chunk)
+                done += len(chunk)
+                control.report(("read", done, size))
+    except IsADirectoryError:
+        raise ThreeDMFError("is a folder, not a file") from None
+    except FileNotFoundError:
+        raise ThreeDMFError("no such file") from None
+    except PermissionError:
+        raise ThreeDMFError("permission denied") from None
+    except OSError as exc:
+        raise ThreeDMFError(f"cannot read ({exc.strerror or exc})") from None
+
+
+def _message(exc: BaseException) -> str:
+    if isinstance(exc, ThreeDMFError):
+        where = str(exc.location)
+        return f"{where}: {exc.message}" if where else exc.message
+    # a defect must still reach the user as a message, not a traceback
+    return f"internal error while reading ({type(exc).__name__}: {exc})"
 
 
 class Loader(QObject):
@@ -125,8 +113,9 @@ class Loader(QObject):
     def __init__(self, parent: QObject | None = None, reader: Reader | None = None):
         super().__init__(parent)
         self.reader: Reader = reader or _default_reader
-        self._current: _Worker | None = None
-        self._running: set[_Worker] = set()  # includes cancelled workers still parsing
+        self._current: Task | None = None
+        self._path = ""
+        self._running: set[Task] = set()  # includes cancelled loads still parsing
         self._t0 = 0.0
 
     @property
@@ -141,57 +130,45 @@ class Loader(QObject):
         """Start reading ``path``; an earlier load still in progress is cancelled."""
         if self._current is not None:
             self.cancel()
-        worker = _Worker(str(path), self.reader)
-        self._current = worker
-        self._running.add(worker)
+        path = str(path)
+        task = Task(load_job(path, self.reader), name=f"load {os.path.basename(path)}")
+        self._current, self._path = task, path
+        self._running.add(task)
         self._t0 = time.monotonic()
-        worker.progress.connect(self._on_progress)
-        worker.parsed.connect(self._on_parsed)
-        worker.loaded.connect(self._on_loaded)
-        worker.failed.connect(self._on_failed)
-        worker.finished.connect(self._reap)
-        self.started.emit(worker.path)
-        worker.start()
+        task.progress.connect(self._on_progress)
+        task.succeeded.connect(self._on_loaded)
+        task.failed.connect(self._on_failed)
+        task.ended.connect(lambda t=task: self._running.discard(t))
+        self.started.emit(path)
+        task.start()
 
     def cancel(self) -> None:
-        worker = self._current
-        if worker is None:
+        task = self._current
+        if task is None:
             return
-        worker.cancelled = True
+        task.cancel()
         self._current = None
-        self.cancelled.emit(worker.path)
+        self.cancelled.emit(self._path)
         self.idle.emit()
 
     def wait(self, ms: int = 30000) -> bool:
-        """Block until every worker (cancelled ones too) has stopped: before the application quits."""
-        return all(w.wait(ms) for w in list(self._running))
+        """Block until every load (cancelled ones too) has stopped: before the application quits."""
+        return all(t.wait(ms) for t in list(self._running))
 
-    def _reap(self) -> None:
-        """A worker thread has ended (queued to the UI thread): now it may be released."""
-        worker = self.sender()
-        if isinstance(worker, QThread):
-            worker.wait()  # ``finished`` is emitted just before the thread really ends
-        self._running.discard(worker)
+    def _on_progress(self, report: tuple) -> None:
+        kind, done, total = report
+        elapsed = time.monotonic() - self._t0
+        (self.progress if kind == "read" else self.parse_progress).emit(done, total, elapsed)
 
-    def _on_progress(self, worker: _Worker, done: int, total: int) -> None:
-        if worker is self._current:
-            self.progress.emit(done, total, time.monotonic() - self._t0)
+    def _on_loaded(self, doc: Document) -> None:
+        self._current = None
+        self.finished.emit(doc)
+        self.idle.emit()
 
-    def _on_parsed(self, worker: _Worker, done: int, total: int) -> None:
-        if worker is self._current:
-            self.parse_progress.emit(done, total, time.monotonic() - self._t0)
-
-    def _on_loaded(self, worker: _Worker, doc: Document) -> None:
-        if worker is self._current and not worker.cancelled:
-            self._current = None
-            self.finished.emit(doc)
-            self.idle.emit()
-
-    def _on_failed(self, worker: _Worker, message: str) -> None:
-        if worker is self._current and not worker.cancelled:
-            self._current = None
-            self.failed.emit(worker.path, message)
-            self.idle.emit()
+    def _on_failed(self, exc: BaseException) -> None:
+        self._current = None
+        self.failed.emit(self._path, _message(exc))
+        self.idle.emit()
 
 
 class LoadProgress(QWidget):

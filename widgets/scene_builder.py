@@ -1,10 +1,12 @@
 """Keeps a document's actors in a VTK renderer and, after an edit, rebuilds only those that changed.
 
-Evaluation is cheap next to building VTK actors, so an update re-evaluates the
-whole document and compares each draw item with the one it had at the same
-path: a changed transform earlier in a group moves every later sibling, and
-comparing results catches that without tracking dependencies.  Actors whose
-items are all unchanged are kept as they are.
+An update re-evaluates through the builder's :class:`SceneCache`: after a
+field edit only the top-level objects it touched are evaluated again (and
+those after one whose outgoing state changed); the rest hand back their very
+DrawItem objects.  Each group of items is then compared with the actor built
+for the same paths, by identity first and by value after, so a changed
+transform that moves later siblings is caught without tracking dependencies.
+Actors whose items are all unchanged are kept as they are.
 
 A change of material alone (a colour edit, the fill override) does not touch
 geometry: the actor keeps its polydata and normals and only gets a new
@@ -28,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import vtk
 from threedmf.model.scene import DrawItem, Scene
+from threedmf.model.scene.drawitem import points_bounds
 from threedmf.model.scene.incremental import SceneCache
 from vtk.util.numpy_support import vtk_to_numpy
 
@@ -296,12 +299,8 @@ class SceneBuilder:
 
 
 def _bounds(scene: Scene) -> tuple | None:
-    """Scene.bounds() (every item, hidden ones too), with one concatenation instead of a loop of reductions."""
-    pts = [it.points for it in scene.items if len(it.points)]
-    if not pts:
-        return None
-    allpts = np.concatenate(pts) if len(pts) > 1 else pts[0]
-    return allpts.min(axis=0), allpts.max(axis=0)
+    """Scene.bounds() (every item, hidden ones too; finite points only), in one numpy pass."""
+    return points_bounds([it.points for it in scene.items])
 
 
 def _lights_of(renderer: vtk.vtkRenderer) -> list[vtk.vtkLight]:

@@ -10,8 +10,6 @@ layer over the saved scene image.
 """
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 import pyvista as pv
 import vtk
@@ -22,6 +20,7 @@ from PySide6.QtWidgets import QComboBox, QLabel, QRubberBand, QSpinBox
 from threedmf.model.pick import MODES, Hit, pick_index, pick_ray
 from threedmf.model.selection import PartRef
 
+from .background import Control, Task, run_in_background
 from .highlight import outline_box, overlay_actor
 from .picking import ray_at
 
@@ -51,6 +50,7 @@ class PickController(QObject):
         self._hover_at: QPoint | None = None
         self._part_actors: list[vtk.vtkProp] = []
         self._hover_actors: list[vtk.vtkProp] = []
+        self._warming: Task | None = None  # the pick-index warm-up of the current scene
         self._hover_timer = QTimer(self)
         self._hover_timer.setSingleShot(True)
         self._hover_timer.setInterval(HOVER_DELAY_MS)
@@ -222,9 +222,12 @@ class PickController(QObject):
         scene = self.view.builder.scene
         if scene is None:
             return
+        if self._warming is not None:
+            self._warming.cancel()  # the previous scene's items no longer matter
+            self._warming = None
         big = [item for item in scene.items if item.kind == "triangles" and len(item.cells) >= WARM_CELLS]
         if big:
-            threading.Thread(target=_warm, args=(big,), daemon=True, name="pick-index").start()
+            self._warming = run_in_background(lambda control: _warm(big, control), name="pick-index")
 
     # -- mouse ------------------------------------------------------------------------------------
     def eventFilter(self, obj: QObject, event: QEvent) -> bool:  # noqa: N802 - Qt's name
@@ -270,8 +273,10 @@ def part_of(hit: Hit) -> PartRef | None:
     return None if hit.index is None or hit.part == "object" else PartRef(hit.path, hit.part, hit.index)
 
 
-def _warm(items) -> None:
+def _warm(items, control: Control | None = None) -> None:
     for item in items:
+        if control is not None and control.cancelled:
+            return
         index = pick_index(item)
         index.intersect(np.zeros(3), np.array([0.0, 0.0, 1.0]))  # builds the chunk boxes
 

@@ -136,11 +136,10 @@ def test_shutdown_during_a_build_abandons_it_cleanly(qtbot):
     finished = []
     widget.build_finished.connect(lambda: finished.append(True))
     start(widget, qtbot, grid_doc())
-    worker = widget._build.thread
+    worker = widget._build
     widget.shutdown()
-    assert not widget.building
-    worker.join(20)
-    assert not worker.is_alive()
+    assert not widget.building and worker.cancelled
+    assert worker.wait(20000), "the cancelled worker stops at its next check"
     qtbot.wait(100)
     assert finished == [], "an abandoned build is never installed"
 
