@@ -79,6 +79,9 @@ class HistoryStack(QUndoStack):
         if event.kind == "push":
             super().push(MirrorEntry(self, history.entries[event.index - 1].text))
         elif event.kind == "merge":
+            if self.count() != len(history.entries):  # the merge followed an undo: the redo rows are gone too
+                self._rebuild()
+                return
             entry = self.command(self.index() - 1)
             text = history.entries[event.index - 1].text
             if entry is not None and entry.text() != text:
@@ -91,10 +94,16 @@ class HistoryStack(QUndoStack):
             self._rebuild()
 
     def _rebuild(self) -> None:
+        """Rows, index and clean index afresh from the History (a new document, or rows Qt cannot drop itself)."""
         super().clear()
-        for entry in self.history.entries:
+        history = self.history
+        if history.clean_index != 0:
+            super().resetClean()
+        for k, entry in enumerate(history.entries, 1):
             super().push(MirrorEntry(self, entry.text))
-        while self.index() > self.history.index:
+            if k == history.clean_index:
+                super().setClean()
+        while self.index() > history.index:
             super().undo()
 
     def _copy_clean(self) -> None:

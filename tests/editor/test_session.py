@@ -1,6 +1,8 @@
 """The Session: the model History mirrored on a QUndoStack, merged drags, refused edits, a selection that follows the tree."""
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -192,3 +194,63 @@ def test_the_mirror_stack_takes_no_commands_of_its_own(session):
         session.undo_stack.push(QUndoCommand("bypass"))
     session.undo_stack.push(cmd.SetField("0/m1", "diffuseColor", (1.0, 0.0, 0.0)))  # a model command is fine
     assert len(session.history) == 1 and session.undo_stack.count() == 1
+
+
+OPS = ["spin", "other", "plain", "refused", "delete", "undo", "redo", "save", "reset_clean", "click_row"]
+
+
+def test_random_sequences_agree_between_a_script_and_the_editor(qapp):
+    """Property: for any sequence of pushes (merging or not, refused or not), undo, redo, save and QUndoView
+    clicks, the editor's Session and a script's History end up identical, step by step."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+    from PySide6.QtCore import QItemSelectionModel
+    from PySide6.QtWidgets import QUndoView
+
+    from threedmf.editor.session import Session
+    from threedmf.model.compare import first_difference
+
+    def fresh():
+        return Document(roots=[new("DisplayGroup", members=[new("Triangle"), new("Box")]), new("DiffuseColor")])
+
+    def make(op, value):
+        if op in ("spin", "other", "plain"):
+            return cmd.SetField("1", "diffuseColor", (value, 0.0, 0.0), control=None if op == "plain" else op)
+        if op == "refused":
+            return cmd.Insert("0/m0", "children", 0, new("Box"))
+        return cmd.Delete("0/m0")  # refused once the group is empty
+
+    @given(st.lists(st.tuples(st.sampled_from(OPS), st.floats(0, 1), st.integers(0, 8)), max_size=20))
+    @settings(max_examples=int(30 * float(os.environ.get("THREEDMF_FUZZ_SCALE", "1"))), deadline=None)
+    def run(steps):
+        session, script = Session(fresh()), cmd.History(fresh())
+        view = QUndoView(session.undo_stack)
+        for op, value, row in steps:
+            if op in ("undo", "redo"):
+                getattr(session, op)()
+                getattr(script, op)()
+            elif op == "save":
+                session.mark_saved()
+                script.set_clean()
+            elif op == "reset_clean":
+                session.undo_stack.resetClean()
+                script.reset_clean()
+            elif op == "click_row":  # a click on a row of the History dock
+                row = min(row, len(script))
+                view.selectionModel().setCurrentIndex(view.model().index(row, 0),
+                                                      QItemSelectionModel.SelectionFlag.ClearAndSelect)
+                script.undo_to(row)
+            else:
+                ok = session.push(make(op, value))
+                try:
+                    script.push(make(op, value))
+                    assert ok
+                except cmd.CommandError:
+                    assert not ok
+            stack = session.undo_stack
+            assert first_difference(session.doc, script.doc) is None
+            assert (stack.count(), stack.index(), stack.cleanIndex()) == (len(script), script.index, script.clean_index)
+            assert session.modified == (not script.is_clean) and stack.undoText() == script.undo_text
+        view.deleteLater()
+
+    run()
