@@ -89,7 +89,7 @@ def top_level_types() -> tuple[ObjectType, ...]:
 
 
 def _resolve(node: Node) -> Node:
-    return rules._resolve(node)
+    return rules.resolve(node)
 
 
 def allowed_children(node: Node) -> tuple[ObjectType, ...]:

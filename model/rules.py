@@ -77,7 +77,7 @@ def refusal_in(owner: Node | ObjectType | None, slot: str, node: Node) -> str | 
     if owner is None:
         slot = "roots"
     elif isinstance(owner, Node):
-        owner = _resolve(owner)
+        owner = resolve(owner)
         if isinstance(owner, Ref):
             return f"an unresolved Reference has no {slot} of its own"
         if slot == "members" and owner.members is None:
@@ -89,7 +89,7 @@ def refusal_in(owner: Node | ObjectType | None, slot: str, node: Node) -> str | 
         return f"there is no slot {slot!r} (the slots are {', '.join(SLOTS)})"
     if owner is not None and slot == "roots":
         return "only the top level has the slot 'roots'"
-    target = _resolve(node)
+    target = resolve(node)
     if isinstance(target, Ref) or target.type is None:
         return None  # an unresolved reference or an unknown object: allowed anywhere
     return type_refusal(owner, slot, target.type)
@@ -135,13 +135,13 @@ def type_refusal(owner: ObjectType | None, slot: str, t: ObjectType) -> str | No
 
 
 def _under_unknown(node: Node) -> str | None:
-    target = _resolve(node)
+    target = resolve(node)
     if target.type is not None and target.type.placement == "structure" and not isinstance(target, Ref):
         return f"{_article(target.type_name)} is file structure that the readers and writers make, never an object of its own"
     return None
 
 
-def _resolve(node: Node) -> Node:
+def resolve(node: Node) -> Node:
     """A reference's final target (through chains of references), or the unresolved reference itself."""
     seen: set[int] = set()
     while isinstance(node, Ref) and node.target is not None and id(node) not in seen:

@@ -261,7 +261,7 @@ def _size(doc: Document, parent, slot) -> int | None:
         return None
     if owner is None:
         return len(doc.roots)
-    owner = rules._resolve(owner)
+    owner = rules.resolve(owner)
     return len(owner.members) if slot == "members" and owner.members is not None else len(owner.children)
 
 
@@ -290,7 +290,7 @@ def _check_sequence(doc: Document, data) -> None:
         untrue = _untrue_boxes(doc)
         assert not untrue & true_before, f"{command.text} made a true stored bounding box untrue"
         if isinstance(command, (SetFields, SetArrayElements)):
-            assert id(rules._resolve(doc.node_at(command.path))) not in untrue, "an edited box is not true"
+            assert id(rules.resolve(doc.node_at(command.path))) not in untrue, "an edited box is not true"
     edited = copy.deepcopy(doc)
     steps = len(history.done)
     for _ in range(steps):
