@@ -46,7 +46,7 @@ def _slot(doc: Document, parent: Path, slot: str) -> list[Node]:
     try:
         node = doc.node_at(parent)
     except (KeyError, IndexError, ValueError):
-        raise CommandError(f"nothing at {'/'.join(parent)}") from None
+        raise CommandError(f"nothing at {_paths.format_path(parent)}") from None
     if isinstance(node, Ref) and node.target is not None:
         node = node.target
     if slot == "members":
@@ -217,7 +217,7 @@ class Delete(Command):
     def do(self, doc: Document) -> Change:
         target = _slot(doc, self.parent, self.slot)
         if not 0 <= self.index < len(target):
-            raise CommandError(f"nothing at {'/'.join(self.path)}")
+            raise CommandError(f"nothing at {_paths.format_path(self.path)}")
         self.node = target.pop(self.index)
         return Change(structure=[self.parent])
 
@@ -247,7 +247,7 @@ class Move(Command):
         new_parent, new_slot, new_index = self.dst
         source = _slot(doc, parent, slot)
         if not 0 <= index < len(source):
-            raise CommandError(f"nothing at {'/'.join(self.path)}")
+            raise CommandError(f"nothing at {_paths.format_path(self.path)}")
         node = source[index]
         if new_parent[:len(self.path)] == self.path:
             raise CommandError("an object cannot be moved into itself")
