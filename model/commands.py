@@ -2,8 +2,9 @@
 
 Each command holds what it needs to undo itself (the old value, the removed
 node and where it was) and reports the paths it touched as a :class:`Change`,
-so views re-read just those objects.  Commands are pure Python; the editor
-wraps them in a QUndoStack.  Consecutive edits of one field by one control
+so views re-read just those objects.  Commands are pure Python and are done,
+undone and merged by :class:`~threedmf.model.history.History` (scripts and
+the editor alike; the editor's QUndoStack only mirrors it).  Consecutive edits of one field by one control
 (a spin-box drag, colour-picker previews) merge into one step via
 :meth:`Command.merge`.
 
@@ -76,13 +77,6 @@ class Command:
     def merge_key(self) -> tuple | None:
         """Commands with the same key may merge (a continuous drag of one control)."""
         return None
-
-    # The undo stack's entry points (bound methods it can call later).
-    def redo_change(self, doc: Document) -> Change:
-        return self.do(doc)
-
-    def undo_change(self, doc: Document) -> Change:
-        return self.undo(doc)
 
     def merge(self, other: "Command") -> bool:
         return False
