@@ -136,26 +136,34 @@ class Traversal:
         self.hooks = hooks or _NO_HOOKS
         self.scene = scene if scene is not None else Scene()
         self.depth = 0
+        self._matrix = None  # the last matrix seen and (is identity, mirrors): most items share their matrix
+        self._matrix_info = (True, False)
 
     # -- traversal -----------------------------------------------------------------------
     def run(self, roots: list[Node], state: State | None = None) -> Scene:
+        """Walk a top-level sequence from ``state`` (a fresh State by default); returns the scene."""
         state = state if state is not None else State()
-        try:
-            for i, node in enumerate(roots):
-                self.visit(node, ("%d" % i,), state)
-        except StopTraversal:
-            pass
+        with np.errstate(all="ignore"):  # damaged numbers become findings, not warnings
+            try:
+                for i, node in enumerate(roots):
+                    self._visit(node, ("%d" % i,), state)
+            except StopTraversal:
+                pass
         return self.scene
 
     def visit(self, node: Node, path: Path, state: State) -> None:
-        """What one object does: change the state, draw, or (a group) walk its members."""
+        """What one object at ``path`` does, from ``state``: change the state, draw, or walk its members."""
+        with np.errstate(all="ignore"):
+            self._visit(node, path, state)
+
+    def _visit(self, node: Node, path: Path, state: State) -> None:
         if not self.hooks.enter(node, path, state):
             return
         if isinstance(node, Ref):
             if node.target is not None and self.depth < MAX_REF_DEPTH:
                 self.depth += 1
                 try:
-                    self.visit(node.target, path + ("r",), state)
+                    self._visit(node.target, path + ("r",), state)
                 finally:
                     self.depth -= 1
             return
@@ -163,7 +171,7 @@ class Traversal:
             return
         try:
             self._dispatch(node, path, state)
-        except (StopTraversal, RecursionError):
+        except StopTraversal:
             raise
         except Exception as exc:  # noqa: BLE001 - totality: one object's defect never stops the rest
             self.finding(ERROR, node, path, f"could not be evaluated ({type(exc).__name__}: {exc})")
@@ -186,16 +194,17 @@ class Traversal:
             state.shader = node
         elif cat == "shader":
             state.illumination = name[:-len("Illumination")] if name.endswith("Illumination") else "Phong"
-        elif cat in ("geometry", "light", "camera") or name == "ViewHints":
-            with np.errstate(all="ignore"):  # damaged numbers become findings, not warnings
-                if cat == "geometry":
-                    self.geometry(node, path, state)
-                elif cat == "light":
-                    self.light(node, path, state)
-                elif cat == "camera":
-                    self.camera(node, path, state)
-                else:
-                    self.view_hints(node, path, state)
+        elif cat == "geometry":
+            self.geometry(node, path, state)
+            return
+        elif cat == "light":
+            self.light(node, path, state)
+            return
+        elif cat == "camera":
+            self.camera(node, path, state)
+            return
+        elif name == "ViewHints":
+            self.view_hints(node, path, state)
             return
         else:
             return
@@ -227,7 +236,7 @@ class Traversal:
         try:
             if self.depth < MAX_DEPTH:
                 for i, member in members:
-                    self.visit(member, path + ("m%d" % i,), inner)
+                    self._visit(member, path + ("m%d" % i,), inner)
             else:
                 self.finding(WARNING, group, path, f"nested more than {MAX_DEPTH} deep; its members are not drawn")
         finally:
@@ -243,12 +252,11 @@ class Traversal:
         make = MATRIX_OF.get(name)
         if make is None:
             return
-        with np.errstate(all="ignore"):
-            m = make(node.fields)
-            if not np.all(np.isfinite(m)):
-                self.finding(WARNING, node, path, "its matrix is not finite; the transform is ignored")
-                return
-            combined = m @ state.matrix
+        m = make(node.fields)
+        if not np.all(np.isfinite(m)):
+            self.finding(WARNING, node, path, "its matrix is not finite; the transform is ignored")
+            return
+        combined = m @ state.matrix
         if not np.all(np.isfinite(combined)):
             self.finding(WARNING, node, path, "the accumulated transform overflows; the transform is ignored")
             return
@@ -289,14 +297,13 @@ class Traversal:
         sub = self.screen_space(state, node, path)
         name = node.type.name
         try:
-            with np.errstate(all="ignore"):
-                pieces = make(node, sub)
-                if name == "TriMesh" and state.fill == 1 and _int(node.fields.get("numEdges", 0)):
-                    pieces = [trimesh_edges(node)]  # edge fill draws the TriMesh's own edge list
-                if name in ("Cone", "Cylinder") and caps:
-                    pieces += cap_pieces(node, sub, caps, name == "Cone")
-                if name == "Mesh" and state.fill == 1 and "MeshEdges" in lists:
-                    pieces = [mesh_edges(node, lists["MeshEdges"])]  # edge fill draws the Mesh's own edge list
+            pieces = make(node, sub)
+            if name == "TriMesh" and state.fill == 1 and _int(node.fields.get("numEdges", 0)):
+                pieces = [trimesh_edges(node)]  # edge fill draws the TriMesh's own edge list
+            if name in ("Cone", "Cylinder") and caps:
+                pieces += cap_pieces(node, sub, caps, name == "Cone")
+            if name == "Mesh" and state.fill == 1 and "MeshEdges" in lists:
+                pieces = [mesh_edges(node, lists["MeshEdges"])]  # edge fill draws the Mesh's own edge list
         except (ValueError, IndexError, KeyError, TypeError, OverflowError, MemoryError) as exc:
             self.finding(WARNING, node, path, f"could not be tessellated ({type(exc).__name__}: {exc})")
             return
@@ -334,6 +341,9 @@ class Traversal:
         n = len(item.points)
         if n == 0 and not len(item.cells):
             return True
+        if n and (not item.cells.size or (item.cells.min() >= 0 and item.cells.max() < n)) \
+                and math.isfinite(float(item.points.sum())):
+            return True  # the common case, in three reductions (a sum that overflows takes the long way)
         cells = item.cells.reshape(len(item.cells), -1) if len(item.cells) else item.cells.reshape(0, 1)
         in_range = ((cells >= 0) & (cells < n)).all(axis=1)
         good = np.isfinite(item.points).all(axis=1) if n else np.ones(0, bool)
@@ -372,14 +382,13 @@ class Traversal:
             return sub
         cam = self.scene.cameras[0]
         height_px = (self.scene.image_size or (800, 600))[1]
-        with np.errstate(all="ignore"):
-            if cam.ortho is not None:
-                world_per_px = abs(cam.ortho[1] - cam.ortho[3]) / max(height_px, 1)
-            else:
-                origin = np.asarray(node.fields.get("origin", node.fields.get("location", (0.0, 0.0, 0.0))), np.float64)
-                where = apply(state.matrix, origin.reshape(1, 3))[0]
-                distance = max(float(np.linalg.norm(where - np.asarray(cam.location))), cam.hither)
-                world_per_px = 2 * distance * np.tan(cam.field_of_view / 2) / max(height_px, 1)
+        if cam.ortho is not None:
+            world_per_px = abs(cam.ortho[1] - cam.ortho[3]) / max(height_px, 1)
+        else:
+            origin = np.asarray(node.fields.get("origin", node.fields.get("location", (0.0, 0.0, 0.0))), np.float64)
+            where = apply(state.matrix, origin.reshape(1, 3))[0]
+            distance = max(float(np.linalg.norm(where - np.asarray(cam.location))), cam.hither)
+            world_per_px = 2 * distance * np.tan(cam.field_of_view / 2) / max(height_px, 1)
         return Subdivision(1, float(sub.c1) * float(world_per_px), 0)
 
     def marker_image(self, node: Node, item: DrawItem, path: Path) -> None:
@@ -390,8 +399,17 @@ class Traversal:
             return
         item.image_offset = (_int(node.fields.get("xOffset", 0)), _int(node.fields.get("yOffset", 0)))
 
+    def matrix_info(self, matrix: np.ndarray) -> tuple[bool, bool]:
+        """(is the identity, mirrors) of a state's matrix, worked out once per matrix object."""
+        if matrix is not self._matrix:
+            self._matrix = matrix
+            self._matrix_info = (matrix.shape == (4, 4) and bool(np.array_equal(matrix, IDENTITY)),
+                                 bool(np.linalg.det(matrix[:3, :3]) < 0))
+        return self._matrix_info
+
     def item(self, node: Node, path: Path, piece: Piece, attrs: dict, state: State) -> DrawItem:
-        points = apply(state.matrix, piece.points)
+        identity, mirrored = self.matrix_info(state.matrix)
+        points = np.asarray(piece.points, np.float64) if identity else apply(state.matrix, piece.points)
         normals = None
         if piece.normals is not None:
             normals = apply_vectors(state.matrix, piece.normals)
@@ -400,7 +418,6 @@ class Traversal:
         if shader is not None and texture is None:
             self.finding(INFO, node, path, "its texture cannot be shown (compressed, mipmapped or unreadable); drawn untextured")
         cells = piece.cells
-        mirrored = np.linalg.det(state.matrix[:3, :3]) < 0
         if piece.kind == "triangles" and (state.orientation == 1) != bool(mirrored):
             cells = cells[:, ::-1]  # Clockwise front faces (or a mirroring transform): keep the spec's front side
         return DrawItem(
