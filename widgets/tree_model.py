@@ -130,6 +130,8 @@ class DocumentTreeModel(QAbstractItemModel):
         self.session = session
         self._defs: dict[int, Path | None] = {}
         self._hover_reason: str | None = None  # last refusal shown while dragging
+        self._hover_key: tuple | None = None  # (mime data, drop target) last judged, and its answer
+        self._hover_ok = False
         self._clear()
         session.changed.connect(self._on_changed)
         session.replaced.connect(self.reset)
@@ -138,6 +140,7 @@ class DocumentTreeModel(QAbstractItemModel):
     # -- entries -------------------------------------------------------------------------
     def _clear(self) -> None:
         self._next_key = 1
+        self._hover_key = None
         self._root = _Entry(0, None, None, 0)
         self._entries: dict[int, _Entry] = {0: self._root}
         self._by_node: dict[int, _Entry] = {}
@@ -454,15 +457,18 @@ class DocumentTreeModel(QAbstractItemModel):
         The reason for a refusal goes to ``session.refused`` (the status bar)
         once per place hovered, so the user sees why while dragging.
         """
-        paths = self._decode(data)
-        target = self.drop_target(parent, row) if paths is not None else None
-        if target is None:
-            return False
-        reason = self.drop_refusal(paths, *target)
+        target = self.drop_target(parent, row)
+        payload = bytes(data.data(MIME_TYPE)) if data is not None and data.hasFormat(MIME_TYPE) else None
+        key = (payload, target)
+        if key == self._hover_key:  # the view asks on every mouse move; a drag of 100k paths is decoded once per place
+            return self._hover_ok
+        paths = self._decode(data) if target is not None else None
+        reason = None if paths is None else self.drop_refusal(paths, *target)
         if reason is not None and reason != self._hover_reason:
             self.session.refused.emit(reason)
         self._hover_reason = reason
-        return reason is None
+        self._hover_key, self._hover_ok = key, paths is not None and reason is None
+        return self._hover_ok
 
     def drop_refusal(self, paths: Iterable[Path], parent_path: Path, row: int) -> str | None:
         """Why dropping ``paths`` at ``row`` of ``parent_path`` is refused (None: the rules allow it)."""
@@ -509,7 +515,7 @@ class DocumentTreeModel(QAbstractItemModel):
         with its reason.
         """
         self.sync()
-        self._hover_reason = None  # the drag is over: the next one reports its refusals afresh
+        self._hover_reason = self._hover_key = None  # the drag is over: the next one is judged afresh
         try:
             plan = plan_drop(self.session.doc, paths, tuple(parent_path), row)
         except CommandError as exc:
@@ -530,6 +536,7 @@ class DocumentTreeModel(QAbstractItemModel):
 
     def _on_changed(self, change) -> None:
         if change.structure:
+            self._hover_key = None  # what a hovered drop means may have changed
             self.sync()
             for path in change.structure:  # parents Qt never expanded: let the view re-ask for an arrow
                 index = self.index_of(path) if path else QModelIndex()
