@@ -134,3 +134,12 @@ def test_undoing_everything_gives_back_the_original_and_clean_follows_the_saved_
     assert first_difference(h.doc, doc()) is None
     h.undo_to(len(h))
     assert h.index == len(h) >= top
+
+
+def test_observing_subscribes_only_inside_the_block():
+    h = History(doc())
+    events = []
+    with h.observing(events.append):
+        h.push(cmd.Delete("0/m0"))
+    h.undo()
+    assert [e.kind for e in events] == ["push"] and h.undo_text == "" and h.redo_text == "Delete"
