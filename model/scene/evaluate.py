@@ -49,6 +49,9 @@ INLINE, DO_NOT_DRAW, DO_NOT_PICK = 0x01, 0x02, 0x10
 ORDERED = ["transform", "style", "attribute-set", "shader", "geometry", "group"]
 MAX_DEPTH = 256  # nested groups and references deeper than this are not drawn (a cycle, or a hostile file)
 MAX_REF_DEPTH = 64
+#: Objects drawn through references at most (a file whose references nest and branch would otherwise
+#: expand exponentially: ten levels of groups that each reference the next twice draw 1024 copies).
+MAX_INSTANCED = 200_000
 
 Path = tuple  # of str steps, as in threedmf.model.paths
 
@@ -136,6 +139,8 @@ class Traversal:
         self.hooks = hooks or _NO_HOOKS
         self.scene = scene if scene is not None else Scene()
         self.depth = 0
+        self.ref_depth = 0  # references being followed
+        self.instanced = 0  # objects visited through references so far (see MAX_INSTANCED)
         self._matrix = None  # the last matrix seen and (is identity, mirrors): most items share their matrix
         self._matrix_info = (True, False)
 
@@ -159,13 +164,22 @@ class Traversal:
     def _visit(self, node: Node, path: Path, state: State) -> None:
         if not self.hooks.enter(node, path, state):
             return
+        if self.ref_depth:
+            self.instanced += 1
+            if self.instanced > MAX_INSTANCED:
+                if self.instanced == MAX_INSTANCED + 1:
+                    self.finding(WARNING, node, path, f"references expand to more than {MAX_INSTANCED} objects; "
+                                                      "this one and the rest reached through references are not drawn")
+                return
         if isinstance(node, Ref):
             if node.target is not None and self.depth < MAX_REF_DEPTH:
                 self.depth += 1
+                self.ref_depth += 1
                 try:
                     self._visit(node.target, path + ("r",), state)
                 finally:
                     self.depth -= 1
+                    self.ref_depth -= 1
             return
         if isinstance(node, UnknownNode) or node.type is None:
             return

@@ -30,7 +30,7 @@ from ..values import Ragged
 
 TRIANGLE_BUDGET = 1 << 20  # generated triangles (or segments) per parametric object
 EAR_CLIP_VERTICES = 512  # larger faces with holes are fanned (ear clipping is quadratic or worse)
-EAR_CLIP_WORK = 1 << 20  # squared vertex counts ear-clipped per object before the rest is fanned
+EAR_CLIP_WORK = 1 << 18  # squared vertex counts ear-clipped per object before the rest is fanned
 MAX_NURB_ORDER = 16  # QuickDraw 3D's limit on NURB order (degree + 1)
 
 

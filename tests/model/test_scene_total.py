@@ -293,6 +293,20 @@ def test_a_nurb_curve_of_absurd_order_is_not_drawn():
     assert not scene.items and "above QuickDraw 3D's limit" in messages(scene)
 
 
+def test_references_that_branch_at_every_level_stop_at_the_instance_budget():
+    from threedmf.model.node import Ref
+    from threedmf.model.scene.evaluate import MAX_INSTANCED
+
+    level = new("Point")
+    for _ in range(30):  # 2**30 instances if followed to the end
+        group = new("DisplayGroup")
+        group.members = [Ref(level, 1), Ref(level, 2)]
+        level = group
+    scene, seconds = evaluate_within(Document(roots=[level]))
+    assert 0 < len(scene.items) <= MAX_INSTANCED and seconds < TIME_LIMIT
+    assert "references expand to more than" in messages(scene)
+
+
 # -- the public traversal -----------------------------------------------------------------------------
 
 def test_hooks_see_state_changes_scopes_and_draw_items_and_can_stop():
