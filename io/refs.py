@@ -29,6 +29,9 @@ class RefPlan:
         return sorted(((rid, self.nodes[key]) for key, rid in self.ids.items()), key=lambda e: e[0])
 
 
+MAX_REF_ID = 0xFFFFFFFF  # reference IDs and the reference seed are Uns32
+
+
 def plan_references(doc: Document) -> RefPlan:
     plan = RefPlan()
     if doc.is_stream:
@@ -56,29 +59,35 @@ def plan_references(doc: Document) -> RefPlan:
         elif node.in_toc and id(node) not in seen:
             seen.add(id(node))
             listed.append(node)
+    # an unresolved Reference is written with its own ID: no target may take that ID, or it would resolve
+    dangling = {node.ref_id for node in doc.nodes() if isinstance(node, Ref) and node.target is None and node.ref_id}
     used: set[int] = set()
     fresh: list[Node] = []
     for node in targets + listed:
         rid = node.ref_id
-        if rid is not None and rid > 0 and rid not in used:
+        if rid is not None and 0 < rid <= MAX_REF_ID and rid not in used and rid not in dangling:
             used.add(rid)
             plan.ids[id(node)] = rid
             plan.nodes[id(node)] = node
         else:
             fresh.append(node)
-    next_id = max(used, default=0) + 1
+    taken = used | dangling
+    next_id = max(taken, default=0) + 1
+    if next_id > MAX_REF_ID:
+        next_id = 1  # IDs are Uns32: look for free ones from the bottom
     for node in fresh:
-        while next_id in used:
+        while next_id in taken:
             next_id += 1
+        taken.add(next_id)
         used.add(next_id)
         plan.ids[id(node)] = next_id
         plan.nodes[id(node)] = node
-    max_id = max(used, default=0)
+    max_id = min(max(taken, default=0), MAX_REF_ID - 1)
     toc = doc.toc
     if toc is not None:
         plan.entry_type = toc.entry_type
         plan.type_seed = toc.type_seed
-        plan.ref_seed = max(toc.ref_seed or 0, max_id + 1)
+        plan.ref_seed = min(max(toc.ref_seed or 0, max_id + 1), MAX_REF_ID)
         plan.toc_position = min(toc.position, len(doc.roots)) if toc.position is not None else len(doc.roots)
     else:
         plan.ref_seed = max_id + 1

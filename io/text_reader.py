@@ -257,8 +257,8 @@ class TextReader:
             try:
                 values = Values.from_span(self.data, self.text, body, end)
                 ref_id = int(values.next_number())
-                if not values.at_end():
-                    raise Mismatch
+                if not values.at_end() or not 0 <= ref_id <= 0xFFFFFFFF:
+                    raise Mismatch  # an ID the binary Uns32 cannot hold is damage, kept verbatim
             except (Mismatch, BadNumber, ValueError, OverflowError):
                 self.note(WARNING, "malformed Reference (kept verbatim)", start, path)
                 return UnknownNode(name=name, text=self.text[body:end], loc=start)
@@ -402,6 +402,9 @@ class TextReader:
                 entries[ref_id] = target[:-1]
             if not values.at_end():
                 raise Mismatch
+            if not (0 <= info.ref_seed <= 0xFFFFFFFF and -2**31 <= info.type_seed < 2**31 and info.entry_type in (0, 1)
+                    and all(0 <= ref_id <= 0xFFFFFFFF for ref_id in entries)):
+                raise Mismatch  # numbers the binary TOC cannot hold
         except (Mismatch, BadNumber, ValueError, OverflowError):
             self.note(WARNING, "malformed TableOfContents ignored; references through it stay unresolved", start, path)
             return

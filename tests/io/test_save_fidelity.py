@@ -28,6 +28,7 @@ import tracemalloc
 from collections import Counter
 from typing import Callable
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -35,13 +36,12 @@ from hypothesis import strategies as st
 from tests.conftest import corpus_files, corpus_root
 from threedmf.io import read_bytes, write_bytes
 from threedmf.io.files import encode
-from threedmf.model import ThreeDMFError, first_difference
+from threedmf.model import ThreeDMFError, UnknownNode, first_difference
+from tests.io.test_fuzz import KDIF, _fourcc, binfile, floats, obj, txt
 
 SCALE = max(float(os.environ.get("THREEDMF_FUZZ_SCALE", "1")), 0.01)
 SEED_LIMIT = 24_000  # seeds are cut at an object (or line) boundary to about this size: a save test reads 4 times
-ENCODINGS = (("text", "big"), ("binary", "big"), ("binary", "little"))
-#: Save findings that announce a documented text limit (see the module docstring).
-TEXT_LIMIT_WORDS = ("NaN payload", "trailing bytes")
+ENCODINGS = (("binary", "big"), ("binary", "little"), ("text", "big"))  # text last: its NaN check edits the document
 Pick = Callable[[int], int]  # pick(n) -> an integer in [0, n)
 
 LIES = (0, 1, 2, 3, 4, 7, 8, 12, 16, 0x7F, 0xFF, 0x100, 0xFFFF, 0x10000, 0x7FFFFFFF, 0x80000000, 0xFFFFFFF8,
@@ -205,12 +205,12 @@ def _cut_text(data: bytes, limit: int) -> bytes:
 
 
 @functools.lru_cache(maxsize=None)
-def seed_files() -> tuple[tuple[str, bytes], ...]:
-    """(name, bytes) of every corpus file that reads cleanly after cutting, plus a little-endian copy of some."""
+def seed_files(limit: int = SEED_LIMIT) -> tuple[tuple[str, bytes], ...]:
+    """(name, bytes) of every corpus file that reads after cutting to ``limit``, plus a little-endian copy of some."""
     seeds = []
     for p in corpus_files():
         raw = p.read_bytes()
-        data = _cut_binary(raw, SEED_LIMIT) if raw[:4] in (b"3DMF", b"FMD3") else _cut_text(raw, SEED_LIMIT)
+        data = _cut_binary(raw, limit) if raw[:4] in (b"3DMF", b"FMD3") else _cut_text(raw, limit)
         try:
             doc = read_bytes(data)
         except ThreeDMFError:
@@ -265,11 +265,27 @@ def save_failures(doc) -> list[tuple[str, str]]:
             diff = "trailing bytes differ"
         if diff is None:
             continue
-        limits = [f.message for f in findings if any(w in f.message for w in TEXT_LIMIT_WORDS)]
-        if encoding == "text" and limits:
-            continue
+        if encoding == "text" and any("NaN payload" in f.message for f in findings):
+            # the documented text limit, reported by the save: equal once every NaN is the plain one
+            _plain_nans(doc)
+            _plain_nans(again)
+            diff = first_difference(doc, again)
+            if diff is None:
+                continue
         failures.append((where, diff))
     return failures
+
+
+def _plain_nans(doc) -> None:
+    """Replace every NaN in the document's float fields by the one ``nan`` reads as (in place)."""
+    for node in doc.nodes():
+        for name, value in list(node.fields.items()):
+            if isinstance(value, np.ndarray) and value.dtype.kind == "f" and np.isnan(value).any():
+                node.fields[name] = np.where(np.isnan(value), np.array(np.nan, value.dtype), value)
+            elif isinstance(value, float) and value != value:
+                node.fields[name] = float("nan")
+            elif isinstance(value, tuple) and any(isinstance(x, float) and x != x for x in value):
+                node.fields[name] = tuple(float("nan") if isinstance(x, float) and x != x else x for x in value)
 
 
 def bounded_read(data: bytes) -> tuple[object, float, int]:
@@ -340,6 +356,106 @@ def test_every_seed_saves_faithfully():
 
 
 # ---------------------------------------------------------------------------------------------
+# one hand-made file per class of the mutation run (no corpus needed)
+
+def _saves_faithfully(data: bytes):
+    doc = read_bytes(data)
+    failures = save_failures(doc)
+    assert not failures, failures
+    return doc
+
+
+def test_truncated_known_object_in_a_container_stays_verbatim():
+    """Class "damaged object parsed as a real one after the save normalises its size"."""
+    kdif = obj("kdif", floats(1, 0, 0), size=40)  # claims more than its container holds
+    doc = _saves_faithfully(binfile(obj("cntr", obj("attr") + kdif)))
+    kept = doc.roots[0].children[0]
+    assert isinstance(kept, UnknownNode) and kept.code == _fourcc("kdif")
+    assert b"ukbn" in write_bytes(doc, "binary"), "written in an UnknownBinary carrier"
+
+
+def test_malformed_known_object_keeps_its_bytes_when_they_still_do_not_decode():
+    data = binfile(obj("kdif", floats(1, 1)))
+    assert write_bytes(_saves_faithfully(data)) == data
+
+
+def test_empty_container_and_short_reference_stay_verbatim():
+    data = binfile(obj("cntr"), obj("rfrn", b"\0\0"))
+    assert write_bytes(_saves_faithfully(data)) == data
+
+
+def test_unknown_text_object_holding_a_nul_keeps_its_name_and_text():
+    """Class "an unknown text object whose name holds a NUL becomes uktx"."""
+    doc = _saves_faithfully(txt("Foo Bar ( 1 \0 2 )\nBaz\0 ( x )\n"))
+    assert [n.type_name for n in doc.roots][0] == "Foo Bar"
+
+
+def test_trailing_junk_is_not_read_as_objects_after_a_byte_order_change():
+    for bo in (">", "<"):
+        junk = struct.pack(bo + "II", 0x6B646966, 12) + b"\0" * 8  # a DiffuseColor header claiming 12 of 8 bytes
+        doc = _saves_faithfully(binfile(obj("kdif", floats(1, 0, 0, bo=bo), bo=bo), bo=bo) + junk)
+        assert len(doc.roots) == 1 and doc.trailing == junk
+
+
+def test_trailing_bytes_in_a_text_save_are_reported():
+    doc = read_bytes(binfile(obj("kdif", floats(1, 0, 0))) + b"\0" * 12)
+    assert doc.trailing
+    _, findings = encode(doc, "text")
+    assert any("trailing bytes" in f.message for f in findings)
+
+
+def test_a_nan_payload_is_kept_in_binary_and_reported_in_text():
+    payload = struct.pack(">I", 0x7FC00123)
+    data = binfile(obj("kdif", payload + floats(0, 0)))
+    _saves_faithfully(data)
+    doc = read_bytes(data)  # the check above made the NaNs plain to compare the text save
+    assert write_bytes(doc, "binary") == data
+    _, findings = encode(doc, "text")
+    assert any("NaN payload" in f.message for f in findings)
+    _, plain = encode(read_bytes(binfile(obj("kdif", struct.pack(">I", 0x7FC00000) + floats(0, 0)))), "text")
+    assert not plain, "a plain nan is no limit"
+
+
+def test_an_open_group_that_is_a_containers_root_keeps_its_container():
+    """Class "group structure changes": the container's end is what ends the open group."""
+    inner = obj("bgng", obj("dspg")) + KDIF  # group never closed inside its container
+    doc = _saves_faithfully(binfile(obj("bgng", obj("dspg")), obj("cntr", inner), KDIF, obj("endg")))
+    assert doc.roots[0].members[0].closed is False and len(doc.roots[0].members) == 2
+
+
+def test_a_stray_end_group_inside_a_container_inside_a_group():
+    doc = _saves_faithfully(binfile(obj("bgng", obj("dspg")), obj("cntr", obj("endg") + KDIF), KDIF, obj("endg")))
+    stray = doc.roots[0].members[0]
+    assert isinstance(stray, UnknownNode) and stray.code == _fourcc("endg")
+    _saves_faithfully(txt("BeginGroup ( DisplayGroup ( ) )\nEndGroup ( )\nEndGroup ( )\nDiffuseColor ( 1 0 0 )\n"))
+
+
+def test_a_table_of_contents_outside_the_chain_is_kept_verbatim():
+    toc = obj("toc ", struct.pack(">QIiIII", 0, 1, -1, 0, 12, 0))
+    doc = _saves_faithfully(binfile(obj("cntr", KDIF + toc)))
+    assert isinstance(doc.roots[0].children[0], UnknownNode)
+
+
+def test_a_trimesh_index_wider_than_its_binary_field_is_kept_verbatim_in_text():
+    """Class "an out-of-range index silently clamped": not decoded, so not cut on save."""
+    mesh = "TriMesh ( 1 0 0 0 3 0  0 1 300  0 0 0 1 0 0 0 1 0  0 0 0 1 1 0 False )\n"
+    doc = _saves_faithfully(txt(mesh))
+    assert isinstance(doc.roots[0], UnknownNode) and doc.findings
+
+
+@pytest.mark.parametrize("header", ["3DMetafile ( 65536 6 Normal toc> )", "3DMetafile ( 1 -1 Normal toc> )",
+                                    "3DMetafile ( 1 6 4294967296 toc> )"])
+def test_a_text_header_number_the_binary_header_cannot_hold_is_refused(header):
+    with pytest.raises(ThreeDMFError, match="header"):
+        read_bytes((header + "\nDiffuseColor ( 1 0 0 )\n").encode())
+
+
+def test_an_unknown_text_object_left_open_at_the_end_of_the_file_is_refused():
+    with pytest.raises(ThreeDMFError, match="missing"):
+        read_bytes(txt('Foo ( 1 2 ( 3 )'))
+
+
+# ---------------------------------------------------------------------------------------------
 # measurement run: python -m tests.io.test_save_fidelity [count] [first seed]
 
 def classify(failure: str) -> str:
@@ -347,8 +463,8 @@ def classify(failure: str) -> str:
     return re.sub(r"\d+", "N", re.sub(r"\(.*", "", failure))[:90]
 
 
-def measure(count: int, start: int = 0) -> None:
-    seeds = seed_files()
+def measure(count: int, start: int = 0, limit: int = SEED_LIMIT, save: bool = True) -> None:
+    seeds = seed_files(limit)
     read_ok = bad = 0
     classes: Counter = Counter()
     examples: dict = {}
@@ -363,7 +479,7 @@ def measure(count: int, start: int = 0) -> None:
         if isinstance(result, ThreeDMFError):
             continue
         read_ok += 1
-        failures = save_failures(result)
+        failures = save_failures(result) if save else []
         if failures:
             bad += 1
             for where, msg in failures:
@@ -376,4 +492,5 @@ def measure(count: int, start: int = 0) -> None:
 
 
 if __name__ == "__main__":
-    measure(int(sys.argv[1]) if len(sys.argv) > 1 else 500, int(sys.argv[2]) if len(sys.argv) > 2 else 0)
+    args = [int(a) for a in sys.argv[1:]]
+    measure(*(args or [500]))
