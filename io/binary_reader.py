@@ -221,6 +221,11 @@ class BinaryReader:
         available = (end - pos) // stride
         if available < 16:
             return []
+        data = self.data
+        head = data[pos:pos + 8]
+        last = pos + 15 * stride
+        if data[pos + stride:pos + stride + 8] != head or data[last:last + 8] != head:
+            return []  # no run of 16 here: a cheap look before numpy's set-up (alternating objects cost 2x without it)
         heads = np.frombuffer(self.data, np.dtype([("c", self.bo + "u4"), ("s", self.bo + "u4"), ("b", f"V{size}")]),
                               available, pos)
         n = 0

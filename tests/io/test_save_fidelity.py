@@ -319,8 +319,8 @@ def _examples(n: int) -> int:
     return max(1, int(n * SCALE))
 
 
-def _draw_input(data) -> bytes:
-    seeds = _need_seeds()
+def _draw_input(data, seeds=None) -> bytes:
+    seeds = seeds or _need_seeds()
     name, seed = data.draw(st.sampled_from(seeds), label="seed")
     pick = lambda n: data.draw(st.integers(0, max(n - 1, 0))) if n > 1 else 0  # noqa: E731
     mutated, ops = mutate(seed, pick, 1 + pick(4))
@@ -345,7 +345,25 @@ def test_every_readable_mutation_saves_faithfully(data):
 def test_every_read_is_bounded(data):
     mutated = _draw_input(data)
     _, elapsed, peak = bounded_read(mutated)
-    assert elapsed <= TIME_LIMIT_S or bounded_read(mutated)[1] <= TIME_LIMIT_S, f"read took {elapsed:.2f} s"
+    assert min(elapsed, _timed_read(mutated)) <= TIME_LIMIT_S, f"read took {elapsed:.2f} s"
+    assert peak <= memory_limit(mutated), f"read of {len(mutated)} bytes peaked at {peak} bytes"
+
+
+@functools.lru_cache(maxsize=None)
+def whole_files() -> tuple[tuple[str, bytes], ...]:
+    """The corpus files too large to be cut seeds, whole: lying counts in big files allocate the most."""
+    return tuple((name, data) for name, data in seed_files(1 << 30) if len(data) > SEED_LIMIT)
+
+
+@settings(max_examples=_examples(25), **FUZZ)
+@given(data=st.data())
+def test_every_read_of_a_whole_mutated_file_is_bounded(data):
+    _need_seeds()
+    if not whole_files():
+        pytest.skip("no corpus file larger than a seed")
+    mutated = _draw_input(data, whole_files())
+    _, elapsed, peak = bounded_read(mutated)
+    assert min(elapsed, _timed_read(mutated)) <= TIME_LIMIT_S, f"read took {elapsed:.2f} s"
     assert peak <= memory_limit(mutated), f"read of {len(mutated)} bytes peaked at {peak} bytes"
 
 
@@ -353,6 +371,33 @@ def test_every_seed_saves_faithfully():
     for name, seed in _need_seeds():
         failures = save_failures(read_bytes(seed))
         assert not failures, (name, failures)
+
+
+def _timed_read(data: bytes) -> float:
+    t0 = time.perf_counter()
+    try:
+        read_bytes(data)
+    except ThreeDMFError:
+        pass
+    return time.perf_counter() - t0
+
+
+_TRI = obj("trng", floats(0, 0, 0, 1, 0, 0, 0, 1, 0))
+_SHORT_TRI = obj("trng", floats(0, 0, 0, 1, 0, 0, 0, 1))  # one float short: kept verbatim
+
+
+@pytest.mark.parametrize("case", ["alternating-runs", "stray-endgroups", "quotes-in-leaves", "unbalanced-strings"])
+def test_floods_of_small_damaged_objects_read_within_the_bounds(case):
+    """About 1 MB of objects that each need the slow path (a run broken at every object, a finding each)."""
+    data = {
+        "alternating-runs": lambda: binfile((_TRI + _SHORT_TRI) * 12_000),
+        "stray-endgroups": lambda: binfile(obj("endg") * 60_000),
+        "quotes-in-leaves": lambda: txt('DiffuseColor ( 1 0 " 0 )\n' * 30_000),
+        "unbalanced-strings": lambda: txt('Type ( -1 "a )\n' * 40_000),
+    }[case]()
+    _, elapsed, peak = bounded_read(data)
+    assert peak <= memory_limit(data), f"read of {len(data)} bytes peaked at {peak} bytes"
+    assert min(elapsed, _timed_read(data)) <= TIME_LIMIT_S, f"read of {len(data)} bytes took {elapsed:.2f} s"
 
 
 # ---------------------------------------------------------------------------------------------
