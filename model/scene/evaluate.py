@@ -24,7 +24,8 @@ Evaluation is total: whatever a readable document holds, it returns a scene
 and raises nothing.  What it cannot draw faithfully becomes a
 :class:`~threedmf.model.findings.Finding` in ``Scene.findings`` with the
 object's path: parametric subdivision clipped to :data:`TRIANGLE_BUDGET`
-triangles per object, non-finite subdivision values, non-finite transforms
+triangles per object (and :data:`SCENE_BUDGET` for all of them), references
+that expand past :data:`MAX_INSTANCED` objects, non-finite subdivision values, non-finite transforms
 (skipped), points that are not finite (their cells are not drawn and they are
 left out of the bounds), set lists and attribute arrays that name parts the
 object does not have, and anything that could not be tessellated.
@@ -52,10 +53,14 @@ MAX_REF_DEPTH = 64
 #: Objects drawn through references at most (a file whose references nest and branch would otherwise
 #: expand exponentially: ten levels of groups that each reference the next twice draw 1024 copies).
 MAX_INSTANCED = 200_000
+#: Triangles (or segments) all parametric objects together may generate; past it each object gets a coarse
+#: :data:`MIN_OBJECT_BUDGET`, still above every display default, so only absurd subdivisions notice.
+SCENE_BUDGET = 4 * TRIANGLE_BUDGET
+MIN_OBJECT_BUDGET = 2048
 
 Path = tuple  # of str steps, as in threedmf.model.paths
 
-__all__ = ["DO_NOT_DRAW", "DO_NOT_PICK", "Hooks", "INLINE", "ORDERED", "State", "StopTraversal", "TRIANGLE_BUDGET",
+__all__ = ["DO_NOT_DRAW", "DO_NOT_PICK", "Hooks", "INLINE", "ORDERED", "State", "SCENE_BUDGET", "StopTraversal", "TRIANGLE_BUDGET",
            "Traversal", "attribute_entries", "attribute_layers", "attribute_value", "attributes_of", "deref", "evaluate",
            "highlight_entries", "material_of", "own_attribute_sets", "resolve_set_list", "set_list_members", "walk"]
 
@@ -141,6 +146,7 @@ class Traversal:
         self.depth = 0
         self.ref_depth = 0  # references being followed
         self.instanced = 0  # objects visited through references so far (see MAX_INSTANCED)
+        self.generated = 0  # triangles parametric objects generated so far (see SCENE_BUDGET)
         self._matrix = None  # the last matrix seen and (is identity, mirrors): most items share their matrix
         self._matrix_info = (True, False)
 
@@ -309,6 +315,7 @@ class Traversal:
         for _layer, _set_path, _shared, entries in attribute_layers(node, path, state):
             attrs.update((name, value) for name, value, _where in entries)
         sub = self.screen_space(state, node, path)
+        sub.budget = max(min(TRIANGLE_BUDGET, SCENE_BUDGET - self.generated), MIN_OBJECT_BUDGET)
         name = node.type.name
         try:
             pieces = make(node, sub)
@@ -323,6 +330,8 @@ class Traversal:
             return
         for note in sub.notes:
             self.finding(WARNING, node, path, note)
+        if not getattr(make, "faceted", True):
+            self.generated += sum(len(piece.cells) for piece in pieces)
         for piece in pieces:
             own = dict(attrs)
             if piece.role != "face" or "face" in cap_sets:

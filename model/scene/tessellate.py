@@ -166,7 +166,7 @@ def _within_budget(sub: Subdivision, nu: int, nv: int) -> tuple[int, int]:
             cu = max(3, budget // (2 * cv))
         else:
             cv = max(1, budget // (2 * cu))
-    sub.note(f"subdivision {nu} x {nv} clipped to {cu} x {cv} (at most {budget} triangles per object)")
+    sub.note(f"subdivision {nu} x {nv} clipped to {cu} x {cv} (at most {budget} triangles for this object)")
     return cu, cv
 
 

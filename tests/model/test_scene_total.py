@@ -218,6 +218,16 @@ def test_a_huge_constant_subdivision_is_clipped_to_the_budget(c1, c2):
     assert {f.path for f in scene.findings} == {"1", "2"}
 
 
+def test_many_objects_with_huge_subdivisions_share_one_scene_budget():
+    from threedmf.model.scene.evaluate import MIN_OBJECT_BUDGET, SCENE_BUDGET
+
+    doc = text_doc("SubdivisionStyle ( Constant 4294967295 4294967295 ) " + "Ellipsoid ( ) " * 12)
+    scene, seconds = evaluate_within(doc)
+    total = sum(len(item.cells) for item in scene.items)
+    assert len(scene.items) == 12 and total <= SCENE_BUDGET + 12 * MIN_OBJECT_BUDGET and seconds < TIME_LIMIT
+    assert len(scene.items[-1].cells) <= MIN_OBJECT_BUDGET, "the last ones are coarse: the scene's budget is spent"
+
+
 def test_non_finite_subdivision_values_use_the_display_density():
     doc = Document(roots=[new("SubdivisionStyle", method=1, c1=math.nan), new("Ellipsoid"),
                           new("SubdivisionStyle", method=0, c1=math.inf, c2=3), new("Cylinder")])
