@@ -39,6 +39,11 @@ def index_width(count: int) -> int:
 # ----------------------------------------------------------------------------------------
 # decoding
 
+#: How an unknown text object whose strings hold a NUL (which a C string cannot) begins the data of the
+#: UnknownBinary of type 'uktx' that carries it: then the name's length (Uns32, big-endian), name, contents.
+UKTX_CARRIED = b"3DMF Studio: UnknownText\0"
+
+
 class Context:
     """What a field decoder may need beyond its own bytes: the parent node (AttributeArray)."""
 

@@ -22,7 +22,7 @@ from threedmf.model.validate import validate
 
 from .groups import GroupSequence
 from .refs import link_references
-from .binary_codec import Context, Mismatch, decode_layout, fixed_size, record_dtype
+from .binary_codec import UKTX_CARRIED, Context, Mismatch, decode_layout, fixed_size, record_dtype
 
 C_CNTR = fourcc("cntr")
 C_BGNG = fourcc("bgng")
@@ -432,11 +432,14 @@ class BinaryReader:
 
 
 def _unknown_text_spelling(raw: bytes) -> tuple[str, str] | None:
-    """(name, contents) of an unknown text object carried as its text spelling ``name (contents)``, or None."""
-    open_at = raw.find(b" (")
-    if open_at < 0 or not raw.endswith(b")") or b"(" in raw[:open_at]:
+    """(name, contents) of an unknown text object carried with exact string lengths (see the writer), or None."""
+    head = len(UKTX_CARRIED)
+    if not raw.startswith(UKTX_CARRIED) or len(raw) < head + 4:
         return None
-    return raw[:open_at].decode("latin-1"), raw[open_at + 2:-1].decode("latin-1")
+    n = struct.unpack_from(">I", raw, head)[0]
+    if n > len(raw) - head - 4:
+        return None
+    return raw[head + 4:head + 4 + n].decode("latin-1"), raw[head + 4 + n:].decode("latin-1")
 
 
 def read_binary(data: bytes, progress=None) -> Document:

@@ -22,11 +22,12 @@ from threedmf.model.node import Node, Ref, UnknownNode
 from threedmf.model.paths import CHILD_FMT, MEMBER_FMT, ROOT_FMT, format_path
 
 from .errors import WriteError
-from .binary_codec import Context, EncodeError, Mismatch, decode_layout, encode_layout, fixed_size, pad4, record_dtype
+from .binary_codec import UKTX_CARRIED, Context, EncodeError, Mismatch, decode_layout, encode_layout, fixed_size, pad4, record_dtype
 from .refs import RefPlan, plan_references
 
 
-RUN_MIN = 16  # objects in a row before the run encoder is worth its set-up
+RUN_MIN = 16
+  # objects in a row before the run encoder is worth its set-up
 
 
 class BinaryWriter:
@@ -305,8 +306,8 @@ class BinaryWriter:
         name = (node.name or "").encode("latin-1")
         text = (node.text or "").encode("latin-1")
         if b"\0" in name or b"\0" in text:
-            # a C string cannot hold a NUL: carry the object's text spelling, exact length, in an UnknownBinary
-            data = name + b" (" + text + b")"
+            # a C string cannot hold a NUL: carry both strings with exact lengths in an UnknownBinary of type 'uktx'
+            data = UKTX_CARRIED + struct.pack(">I", len(name)) + name + text
             body = struct.pack(self.bo + "iII", signed32(fourcc("uktx")), len(data), 0 if self.byteorder == "big" else 1) + \
                 data + b"\0" * (pad4(len(data)) - len(data))
             self._emit_simple(fourcc("ukbn"), body)

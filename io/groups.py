@@ -60,6 +60,7 @@ class GroupSequence:
         path = self.next_path()
         self._lists[-1].append(group)
         if group.members is not None:
+            group.closed = True  # until the end of this scope says otherwise (an inner scope may have said so)
             self._open.append((group, at))
             self._lists.append(group.members)
             self._paths.append(path)

@@ -331,7 +331,9 @@ class TextReader:
         except (Mismatch, ValueError):
             self.note(WARNING, "malformed UnknownText object kept verbatim", start, path)
             return UnknownNode(name=name, text=self.text[body:end], loc=start)
-        return UnknownNode(name=fields["typeName"].decode("latin-1"), text=fields["contents"].decode("latin-1"), loc=start)
+        node = UnknownNode(name=fields["typeName"].decode("latin-1"), text=fields["contents"].decode("latin-1"), loc=start)
+        node.layout = "carrier"  # its name may be a known type's: a save keeps it in a carrier
+        return node
 
     def read_container(self, start: int, path: tuple, open_groups: int = 0) -> Node:
         self.depth += 1

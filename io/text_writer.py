@@ -21,6 +21,7 @@ from threedmf.model.primitives import PRIMITIVES, flag_keywords
 from .errors import WriteError
 from .refs import plan_references
 from .text_codec import format_float, format_scalar
+from .text_lex import quote
 
 from .numtext import format_numbers as _format_numbers
 
@@ -318,7 +319,14 @@ class TextWriter:
             body = hex_block(node.raw, ind + "\t")
             self.out.append(f"{ind}UnknownBinary ( {code} {len(node.raw)} {order}\n{body}{ind})\n")
             return
-        self.out.append(f"{ind}{node.name} ({node.text})\n")
+        name, text = node.name or "", node.text or ""
+        if node.layout == "carrier" or not _spelled_back(name):
+            # read from a binary UnknownText (its name may be a known type's, its contents anything), or a name
+            # the text syntax would read differently (spaces, parentheses, a label): the carrier holds both exactly
+            self.out.append(f"{ind}UnknownText ( {quote(name.encode('latin-1'))} {quote(text.encode('latin-1'))} )\n")
+            return
+        self.out.append(f"{ind}{name} ({text})\n")
+
 
     # -- table of contents -------------------------------------------------------------------
     def write_toc(self) -> None:
@@ -338,6 +346,13 @@ class TextWriter:
                 lines.append(f"\t{'UnknownBinary' if carried else node.type_name}\n")
         lines.append(")\n")
         self.out.extend(lines)
+
+
+def _spelled_back(name: str) -> bool:
+    """Whether ``name ( ... )`` reads back as an unknown object of exactly this name."""
+    words = name.split()
+    return (bool(words) and " ".join(words) == name and not any(c in name for c in '()#"')
+            and not (len(words) > 1 and words[0].endswith(":")))
 
 
 def encode_text(doc: Document) -> tuple[list, list[Finding]]:
