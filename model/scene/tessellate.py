@@ -155,17 +155,18 @@ def _segments(q: float, least: int) -> int:
 
 
 def _within_budget(sub: Subdivision, nu: int, nv: int) -> tuple[int, int]:
-    """(nu, nv) scaled down, keeping their ratio, until 2 * nu * nv fits the object's triangle budget."""
+    """(nu, nv) reduced until 2 * nu * nv fits the object's triangle budget: the larger count first, down to
+    the smaller one (a 4294967295 x 30 request becomes about 17000 x 30), then both alike."""
     budget = max(int(sub.budget), 16)
-    if 2 * nu * nv <= budget:
+    cells = budget // 2
+    if nu * nv <= cells:
         return nu, nv
-    scale = math.sqrt(budget / (2.0 * nu * nv))
-    cu, cv = max(3, int(nu * scale)), max(1, int(nv * scale))
-    if 2 * cu * cv > budget:  # one direction was at its minimum: the other takes what is left
-        if cv <= 2:
-            cu = max(3, budget // (2 * cv))
-        else:
-            cv = max(1, budget // (2 * cu))
+    small, large = sorted((nu, nv))
+    if small * small <= cells:
+        large = max(cells // small, small)
+    else:
+        small = large = max(math.isqrt(cells), 1)
+    cu, cv = (large, small) if nu >= nv else (small, large)
     sub.note(f"subdivision {nu} x {nv} clipped to {cu} x {cv} (at most {budget} triangles for this object)")
     return cu, cv
 
