@@ -408,18 +408,14 @@ def encode_layout(layout: Layout, fields: dict[str, Any], bo: str, parent=None) 
             w = index_width(int(values[f.width_from[0]]))
             arr = np.asarray(value).reshape(-1, 3)
             _check_count(f, values, len(arr))
-            if w < 4 and arr.size and (int(arr.max()) >= 1 << (8 * w) or int(arr.min()) < 0):
-                raise EncodeError(f"{f.name}: index {int(arr.max())} does not fit the {w}-byte indices its count implies")
+            check_index_widths(f, values, arr)
             out.append(as_bytes(arr, f"{bo}u{w}"))
         elif kind == "tmedges":
             pw = index_width(int(values[f.width_from[0]]))
             tw = index_width(int(values[f.width_from[1]]))
             arr = np.asarray(value, np.uint32).reshape(-1, 4)
             _check_count(f, values, len(arr))
-            for cols, w in ((arr[:, :2], pw), (arr[:, 2:], tw)):
-                real = cols[cols != 0xFFFFFFFF]
-                if w < 4 and real.size and int(real.max()) >= (1 << (8 * w)) - 1:
-                    raise EncodeError(f"{f.name}: index {int(real.max())} does not fit the {w}-byte indices its counts imply")
+            check_index_widths(f, values, arr)
             rec = np.empty(len(arr), np.dtype([("p", f"{bo}u{pw}", 2), ("t", f"{bo}u{tw}", 2)]))
             rec["p"] = arr[:, :2] & ((1 << (8 * pw)) - 1) if pw < 4 else arr[:, :2]
             rec["t"] = arr[:, 2:] & ((1 << (8 * tw)) - 1) if tw < 4 else arr[:, 2:]
@@ -466,8 +462,45 @@ def as_bytes(arr: np.ndarray, dtype) -> np.ndarray:
     Writers hand these straight to ``writelines``, so a 44 MB mesh is not copied
     into a bytes object on its way to the file.
     """
-    converted = np.ascontiguousarray(np.asarray(arr).astype(dtype, copy=False))
+    src = np.asarray(arr)
+    target = np.dtype(dtype)
+    if target.kind in "iu" and src.dtype != target and src.size:
+        check_integer_range(src, target)
+    converted = np.ascontiguousarray(src.astype(target, copy=False))
     return converted.reshape(-1).view(np.uint8)
+
+
+def check_integer_range(src: np.ndarray, target: np.dtype) -> None:
+    """Refuse values the binary integer type cannot hold: a cast would wrap them silently."""
+    info = np.iinfo(target)
+    if src.dtype.kind == "f":
+        if not np.all(np.isfinite(src)) or not np.array_equal(src, np.floor(src)):
+            raise EncodeError(f"non-integer value where {target.name} integers belong")
+    elif src.dtype.kind not in "iub":
+        return
+    lo, hi = src.min(), src.max()
+    if lo < info.min or hi > info.max:
+        raise EncodeError(f"value {hi if hi > info.max else lo} does not fit {target.name}")
+
+
+def check_index_widths(f: Field, values: dict, arr: np.ndarray) -> None:
+    """Refuse TriMesh indices wider than the binary field their counts imply (a save would cut them).
+
+    Both writers ask this, so that text never holds an index a binary save could not, and the
+    readers refuse the same indices (the object is then kept verbatim).  Edge indices may be
+    "none" (0xFFFFFFFF); a real one must stay below the all-ones value of its width.
+    """
+    if not arr.size:
+        return
+    if f.primitive.scalar == "index":
+        parts = ((arr, index_width(int(values[f.width_from[0]])), 0),)
+    else:
+        parts = ((arr[:, :2], index_width(int(values[f.width_from[0]])), 1),
+                 (arr[:, 2:], index_width(int(values[f.width_from[1]])), 1))
+    for cols, width, none in parts:
+        real = cols[cols != 0xFFFFFFFF] if none else cols
+        if real.size and (int(real.min()) < 0 or (width < 4 and int(real.max()) >= (1 << (8 * width)) - none)):
+            raise EncodeError(f"{f.name}: index {int(real.max())} does not fit the {width}-byte indices its counts imply")
 
 
 def _check_count(f: Field, values: dict, actual: int) -> None:

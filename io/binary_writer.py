@@ -216,7 +216,10 @@ class BinaryWriter:
             records["_code"] = self._code_of(run[0])
             records["_size"] = size
             for f in layout.fields:
-                records[f.name] = np.array([node.fields[f.name] for node in run])
+                values = np.array([node.fields[f.name] for node in run])
+                records[f.name] = values
+                if records[f.name].dtype.kind in "iu" and not np.array_equal(records[f.name], values):
+                    return False  # a value the field cannot hold: the per-object path refuses it by name
         except (KeyError, ValueError, TypeError, OverflowError):
             return False  # the per-object path reports what is wrong
         self.emit(records.view(np.uint8))

@@ -18,6 +18,7 @@ from threedmf.model.node import Node, Ref, UnknownNode
 from threedmf.model.paths import CHILD_FMT, MEMBER_FMT, ROOT_FMT, format_path
 from threedmf.model.primitives import PRIMITIVES, flag_keywords
 
+from .binary_codec import EncodeError, check_index_widths, check_integer_range
 from .errors import WriteError
 from .refs import plan_references
 from .text_codec import format_float, format_scalar
@@ -173,7 +174,7 @@ class TextWriter:
         self._check_nans(node, layout, path)
         try:
             pieces = self.format_fields(node, layout, ind + "\t")
-        except (KeyError, ValueError, TypeError) as exc:
+        except (KeyError, ValueError, TypeError, EncodeError) as exc:
             raise WriteError(f"{format_path(path)}: {t.name}: {exc}") from None
         if t.name == "TriMesh":
             self.last_trimesh = node
@@ -250,6 +251,10 @@ class TextWriter:
                 per = prim.components
                 if arr.size != n * per:
                     raise ValueError(f"{f.name} holds {arr.size // max(per, 1)} elements, its count says {n}")
+                if kind in ("index", "tmedges"):
+                    check_index_widths(f, values, arr.reshape(-1, per))
+                elif kind[0] in "iu" and arr.size and arr.dtype != np.dtype(kind):
+                    check_integer_range(arr, np.dtype(kind))
                 pieces.append(format_block(arr, "f4" if kind == "f4" else ("f8" if kind == "f8" else "int"), per, ind))
         return [p for p in pieces if len(p)]
 

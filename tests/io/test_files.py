@@ -145,3 +145,16 @@ def test_write_error_is_exported_from_io():
     mesh.fields["triangles"] = mesh.fields["triangles"].astype("u4") + 100_000  # indices wider than the binary field
     with pytest.raises(WriteError, match="TriMesh"):
         tio.write_bytes(doc, "binary")
+
+
+@pytest.mark.parametrize("encoding", ["text", "binary"])
+def test_values_a_field_cannot_hold_are_refused_not_wrapped(encoding: str):
+    """An edit that puts 300 into a byte-wide index (or -1 into an Uns32 array) is a WriteError naming the object."""
+    from threedmf.io import WriteError
+
+    doc = tio.read(SAMPLE)
+    path, mesh = next((p, n) for p, n in doc.walk() if n.type_name == "TriMesh")
+    mesh.fields["triangles"] = mesh.fields["triangles"].astype("i8")
+    mesh.fields["triangles"][0, 0] = 300 if mesh.fields["numPoints"] <= 0xFF else 70_000
+    with pytest.raises(WriteError, match="TriMesh"):
+        tio.write_bytes(doc, encoding)
