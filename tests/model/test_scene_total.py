@@ -63,20 +63,14 @@ Torus ( 0 0 1 1 0 0 0 1 0 0 0 0 0.5 )
 """
 
 
-def _pool() -> list[Node]:
+def fresh_pool() -> list[Node]:
+    """The hand-made objects above and a default object of every drawable type, new each time
+    (mutations must not leak between examples)."""
     nodes = list(read_bytes(TEXT_POOL.encode(), "pool.3dmf").roots)
     for t in CATALOGUE:
         if t.category in ("geometry", "transform", "style", "light", "camera") and t.layouts:
             nodes.append(new(t.name))
     return nodes
-
-
-POOL_TEXT = TEXT_POOL.encode()
-
-
-def fresh_pool() -> list[Node]:
-    """New objects each time (mutations must not leak between examples)."""
-    return _pool()
 
 
 # -- mutations ------------------------------------------------------------------------------------
@@ -104,11 +98,12 @@ def mutate_value(data, value):
             flat[k] = min(data.draw(st.sampled_from(INTS)), np.iinfo(out.dtype).max)
         return out
     if isinstance(value, Ragged) and len(value.values):
-        values = mutate_value(data, np.asarray(value.values))
-        try:
-            return Ragged(value.spec, value.counts, values, value.heads)
-        except Exception:  # noqa: BLE001 - a Ragged that cannot hold the damage is left as it was
-            return value
+        heads = dict(value.heads)
+        if heads and data.draw(st.booleans()):  # a MeshCorners vertex index past the end, say
+            name = data.draw(st.sampled_from(sorted(heads)))
+            heads[name] = mutate_value(data, np.asarray(heads[name]))
+            return Ragged(value.counts, value.values, heads)
+        return Ragged(value.counts, mutate_value(data, np.asarray(value.values)), heads)
     return value
 
 
