@@ -156,3 +156,19 @@ def test_override_of_non_geometry_is_refused():
     doc = doc_of("BeginGroup ( DisplayGroup ( ) ) EndGroup ( )")
     with pytest.raises(ValueError):
         override(doc, ("0",), "DiffuseColor")
+
+
+def test_an_object_in_a_group_that_is_not_drawn_is_answered_as_if_it_were():
+    doc = doc_of(f"""Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) )
+        BeginGroup ( DisplayGroup ( ) DisplayGroupState ( DoNotDraw | Inline ) )
+          Container ( AttributeSet ( ) DiffuseColor ( 0 1 0 ) ) {TRI}
+        EndGroup ( )
+        BeginGroup ( IOProxyDisplayGroup ( ) ) {TRI} Container ( AttributeSet ( ) DiffuseColor ( 0 0 1 ) ) {TRI} EndGroup ( )
+        {TRI}""")
+    hidden = diffuse(doc, "1/m1")
+    assert hidden.source == INHERITED and hidden.value == (0.0, 1.0, 0.0) and hidden.set_path == ("1", "m0")
+    unused = diffuse(doc, "2/m2")  # the proxy's second representation: not drawn, still answered
+    assert unused.value == (0.0, 0.0, 1.0) and unused.set_path == ("2", "m1")
+    after = diffuse(doc, "3")
+    assert after.value == (1.0, 0.0, 0.0) == drawn_diffuse(doc, "3"), "a group that is not drawn changes nothing after it"
+    assert [i.path for i in evaluate(doc).items] == [("2", "m0"), ("3",)]
