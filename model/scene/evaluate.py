@@ -98,7 +98,10 @@ class Hooks:
     """Extension points of a :class:`Traversal`; the defaults change nothing (see the module docstring)."""
 
     def enter(self, node: Node, path: Path, state: State) -> bool:
-        """Called for every object the traversal reaches (references too, before their target); False skips it."""
+        """Called for every object met in a sequence or a group (a reference, then its target); False skips it.
+
+        The contents of a ViewHints (its camera, lights, image size) belong to it and are not entered.
+        """
         return True
 
     def applied(self, node: Node, path: Path, state: State) -> None:
