@@ -20,6 +20,7 @@ from threedmf.model.node import Node, Ref, UnknownNode, make_node
 from threedmf.model.paths import format_path
 from threedmf.model.validate import validate
 
+from .finding_log import FindingLog
 from .groups import GroupSequence
 from .refs import link_references
 from .binary_codec import UKTX_CARRIED, Context, Mismatch, decode_layout, fixed_size, record_dtype
@@ -44,7 +45,8 @@ class BinaryReader:
 
     def __init__(self, data: bytes):
         self.data = data
-        self.findings: list[Finding] = []
+        self.log = FindingLog()
+        self.findings: list[Finding] = self.log.findings
         self.types: dict[int, str] = {}  # custom codes declared by Type objects
         self.by_offset: dict[int, Node] = {}
         self.refs: list[Ref] = []
@@ -61,7 +63,7 @@ class BinaryReader:
 
     # -- diagnostics -------------------------------------------------------
     def note(self, severity: str, message: str, offset: int | None, path: tuple = ()) -> None:
-        self.findings.append(Finding(severity, message, format_path(path), Location(offset=offset)))
+        self.log.note(severity, message, format_path(path), lambda: Location(offset=offset))
 
     # -- entry point -------------------------------------------------------
     def read(self) -> Document:
@@ -95,7 +97,7 @@ class BinaryReader:
         self._resolve_refs(doc)
         for path, node, severity, message in validate(doc, stacked=self.stacked, by_type=self.by_type):
             self.note(severity, message, node.loc, path)
-        doc.findings = self.findings
+        doc.findings = self.log.finish()
         return doc
 
     # -- TOC ----------------------------------------------------------------

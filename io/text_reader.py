@@ -9,6 +9,8 @@ leaves the rest of the file readable is a finding with line:column.
 """
 from __future__ import annotations
 
+import re
+
 from threedmf.model.catalogue_data import CATALOGUE
 from threedmf.model.document import Document, TocInfo
 from threedmf.model.layouts import complete_fields
@@ -18,12 +20,17 @@ from threedmf.model.paths import format_path
 from threedmf.model.validate import validate
 from threedmf.model.primitives import ENUM_LOOKUP
 
+from .finding_log import FindingLog
 from .groups import GroupSequence
 from .refs import link_references
 from .text_codec import decode_layout_text
 from .text_lex import LEAF_STOP_RE, NAME_CHUNK_RE, SKIP_RE, BadNumber, LineMap, Mismatch, Tok, Values, token_number
 
 MAX_DEPTH = 256
+try:  # a run of stray ')': possessive (Python 3.11+), so no backtracking state is kept per character
+    _CLOSE_RUN_RE = re.compile(r"\)(?:[\s,]*+\))*+")
+except re.error:  # pragma: no cover - Python 3.10: one at a time
+    _CLOSE_RUN_RE = re.compile(r"\)")
 
 
 class _EndOfSequence(Exception):
@@ -39,7 +46,8 @@ class TextReader:
         self.n = len(self.text)
         self.pos = 0
         self.lines = LineMap(data)
-        self.findings: list[Finding] = []
+        self.log = FindingLog()
+        self.findings: list[Finding] = self.log.findings
         self.labels: dict[str, Node] = {}
         self.refs: list[Ref] = []
         self.toc_entries: dict[int, str] = {}
@@ -55,7 +63,7 @@ class TextReader:
         return Location(offset=offset, line=line, column=col)
 
     def note(self, severity: str, message: str, offset: int, path: tuple = ()) -> None:
-        self.findings.append(Finding(severity, message, format_path(path), self.loc(offset)))
+        self.log.note(severity, message, format_path(path), lambda: self.loc(offset))
 
     def fail(self, message: str, offset: int) -> ThreeDMFError:
         return ThreeDMFError(message, self.loc(offset))
@@ -169,7 +177,7 @@ class TextReader:
         self.finish(doc)
         for path, node, severity, message in validate(doc):
             self.note(severity, message, node.loc if node.loc is not None else 0, path)
-        doc.findings = self.findings
+        doc.findings = self.log.finish()
         return doc
 
     # -- sequences -------------------------------------------------------------------------
@@ -205,8 +213,11 @@ class TextReader:
                     break
                 # ')' closes this scope
                 if top:
-                    self.note(WARNING, "unmatched ')' at top level (ignored)", self.pos, path)
-                    self.pos += 1
+                    run = _CLOSE_RUN_RE.match(self.text, self.pos).end()  # a run of them is one finding
+                    count = self.text.count(")", self.pos, run)
+                    self.note(WARNING, "unmatched ')' at top level (ignored)" if count == 1 else
+                              f"{count} unmatched ')' at top level (ignored)", self.pos, path)
+                    self.pos = run
                     continue
                 self.pos += 1
                 break

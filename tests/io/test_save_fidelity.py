@@ -386,18 +386,39 @@ _TRI = obj("trng", floats(0, 0, 0, 1, 0, 0, 0, 1, 0))
 _SHORT_TRI = obj("trng", floats(0, 0, 0, 1, 0, 0, 0, 1))  # one float short: kept verbatim
 
 
-@pytest.mark.parametrize("case", ["alternating-runs", "stray-endgroups", "quotes-in-leaves", "unbalanced-strings"])
+FLOODS = {
+    "alternating-runs": lambda: binfile((_TRI + _SHORT_TRI) * 12_000),
+    "stray-endgroups": lambda: binfile(obj("endg") * 125_000),
+    "unknown-objects": lambda: binfile(obj("zzzz") * 125_000),
+    "empty-containers": lambda: binfile(obj("cntr") * 125_000),
+    "short-references": lambda: binfile(obj("rfrn") * 125_000),
+    "quotes-in-leaves": lambda: txt('DiffuseColor ( 1 0 " 0 )\n' * 30_000),
+    "unbalanced-strings": lambda: txt('Type ( -1 "a )\n' * 40_000),
+    "text-unknown-objects": lambda: txt("f ( ) " * 100_000),
+    "stray-parens": lambda: txt(")" * 1_000_000),
+}
+
+
+@pytest.mark.parametrize("case", sorted(FLOODS))
 def test_floods_of_small_damaged_objects_read_within_the_bounds(case):
     """About 1 MB of objects that each need the slow path (a run broken at every object, a finding each)."""
-    data = {
-        "alternating-runs": lambda: binfile((_TRI + _SHORT_TRI) * 12_000),
-        "stray-endgroups": lambda: binfile(obj("endg") * 60_000),
-        "quotes-in-leaves": lambda: txt('DiffuseColor ( 1 0 " 0 )\n' * 30_000),
-        "unbalanced-strings": lambda: txt('Type ( -1 "a )\n' * 40_000),
-    }[case]()
+    data = FLOODS[case]()
     _, elapsed, peak = bounded_read(data)
     assert peak <= memory_limit(data), f"read of {len(data)} bytes peaked at {peak} bytes"
     assert min(elapsed, _timed_read(data)) <= TIME_LIMIT_S, f"read of {len(data)} bytes took {elapsed:.2f} s"
+
+
+def test_findings_of_one_kind_are_listed_up_to_a_limit_then_counted():
+    from threedmf.io.finding_log import PER_KIND
+
+    doc = read_bytes(binfile(*(obj("zzzz") + obj("cntr") for _ in range(3 * PER_KIND))))
+    unknown = [f for f in doc.findings if "'zzzz'" in f.message]
+    assert len(unknown) == PER_KIND + 1, len(unknown)
+    summary = unknown[-1]
+    assert f"{2 * PER_KIND} more finding(s)" in summary.message and summary.location.offset == 24 + 16 * PER_KIND
+    assert sum("empty Container" in f.message for f in doc.findings) == PER_KIND + 1
+    few = read_bytes(txt(") ) DiffuseColor ( 1 0 0 ) )"))
+    assert [f.message for f in few.findings] == ["2 unmatched ')' at top level (ignored)", "unmatched ')' at top level (ignored)"]
 
 
 # ---------------------------------------------------------------------------------------------
