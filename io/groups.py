@@ -7,7 +7,9 @@ paths of the objects it places, and the findings and repairs the digest asks for
 
 * an EndGroup without a BeginGroup is kept verbatim (a save writes it back in a carrier);
 * groups still open at the end of the file or of their container are marked ``closed = False``
-  (a save writes no EndGroup for them), with one finding each.
+  (a save writes no EndGroup for them), with one finding each;
+* an EndGroup inside a container, for groups open around it, closes the container (text only:
+  :meth:`GroupSequence.end_closes_scope`).
 """
 from __future__ import annotations
 
@@ -64,6 +66,16 @@ class GroupSequence:
             self._open.append((group, at))
             self._lists.append(group.members)
             self._paths.append(path)
+
+    def end_closes_scope(self, outer_open: int) -> bool:
+        """Whether an EndGroup met here means this scope lacks its end (text: a container's missing ``)``).
+
+        True inside a container that opened no group of its own while groups are open around it:
+        the EndGroup is theirs.  A real Quesa sample (WriteSwitchStyle) omits a ``)`` this way; the
+        text reader then closes the container there and leaves the EndGroup for the group.  Binary
+        sizes leave no such doubt, so only the text reader asks.
+        """
+        return not self._open and not self._top and outer_open > 0
 
     def end(self, at: int, data: bytes = b"", byteorder: str = "big") -> bool:
         """An EndGroup: closes the innermost open group (True), or is kept verbatim with a finding (False).

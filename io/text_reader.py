@@ -223,7 +223,7 @@ class TextReader:
                 break
             label, name, start = head
             key = name.lower()
-            if key == "endgroup" and not seq.open_groups and not top and outer_open:
+            if key == "endgroup" and seq.end_closes_scope(outer_open):
                 self.note(ERROR, "Container not closed before EndGroup (missing ')'; closed here)", start, path)
                 self.pos = start
                 break
