@@ -10,6 +10,16 @@ unclosed container, ...) is not silently accepted: ``info``, ``convert`` and
 ``render`` print those findings on stderr and exit 1, and ``convert`` and
 ``render`` then write nothing - a command that fails leaves no output behind.
 ``--force`` writes anyway (the findings are still printed) and exits 0.
+
+``info``, ``render`` and ``pick`` also evaluate the scene (what would be
+drawn).  What evaluation could not draw faithfully (subdivision clipped to its
+triangle budget, values that are not finite, set lists naming parts the object
+lacks, references expanding past their bound...) is printed on stderr as
+findings, ``3dmf: FILE: warning: message [path]``, like the reader's: they
+never change the exit code, since the output is still made from everything
+else.  Evaluation is total, so an exception escaping it is a defect; it is
+still one line on stderr (``FILE: error: the scene could not be evaluated
+...``) and exit 1, never a traceback.
 """
 from __future__ import annotations
 
@@ -175,6 +185,37 @@ def _refuse_damaged(doc, path: str, force: bool, what: str) -> int | None:
     return EXIT_ERRORS
 
 
+#: Evaluation findings printed at most per command; the rest are counted in one line (a flood of damaged
+#: objects must not bury the output).
+MAX_EVALUATION_LINES = 100
+
+
+def _evaluate(doc, path: str):
+    """The document's scene, or None after printing one line (evaluation is total: this is a defect)."""
+    try:
+        from threedmf.model import scene as scene_module
+
+        return scene_module.evaluate(doc)
+    except Exception as exc:  # noqa: BLE001 - MemoryError, RecursionError, a bug: one line, never a traceback
+        print(f"3dmf: {path}: error: the scene could not be evaluated ({_one_line(exc)})", file=sys.stderr)
+        return None
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
+
+
+def _report_evaluation(scene, path: str) -> int:
+    """Print the scene's findings on stderr, formatted as reading findings are; return how many there are."""
+    findings = scene.findings
+    for f in findings[:MAX_EVALUATION_LINES]:
+        print(f"3dmf: {f.format(path)}", file=sys.stderr)
+    if len(findings) > MAX_EVALUATION_LINES:
+        print(f"3dmf: {path}: ... and {len(findings) - MAX_EVALUATION_LINES:,} more evaluation finding(s)", file=sys.stderr)
+    return len(findings)
+
+
 def cmd_info(args) -> int:
     doc = _load(args.file)
     if doc is None:
@@ -195,9 +236,8 @@ def cmd_info(args) -> int:
         out.append(f"toc:       entry type {doc.toc.entry_type}, {doc.toc.chained} table(s)")
     if doc.trailing:
         out.append(f"trailing:  {len(doc.trailing):,} bytes after the last object (kept on binary save)")
-    from threedmf.model.scene import evaluate
-
-    world = evaluate(doc).bounds()  # what is drawn, transforms applied
+    scene = _evaluate(doc, args.file)
+    world = scene.bounds() if scene is not None else None  # what is drawn, transforms applied
     bounds = world or document_bounds(doc)
     if bounds is not None:
         lo, hi = bounds
@@ -215,8 +255,16 @@ def cmd_info(args) -> int:
     for f in doc.findings:
         if f.severity != "error":  # the errors go to stderr, once
             out.append("  " + f.format(args.file))
+    if scene is None:
+        out.append("scene:     not evaluated (on stderr)")
+    else:
+        n = len(scene.findings)
+        out.append(f"scene:     {len(scene.items):,} draw item(s), {n} evaluation finding(s){' (on stderr)' if n else ''}")
     print("\n".join(out), flush=True)
-    return EXIT_ERRORS if _report_errors(doc, args.file) else EXIT_OK
+    errors = _report_errors(doc, args.file)
+    if scene is not None:
+        _report_evaluation(scene, args.file)
+    return EXIT_ERRORS if errors or scene is None else EXIT_OK
 
 
 def cmd_tree(args) -> int:
@@ -350,8 +398,12 @@ def cmd_render(args) -> int:
     except ImportError as exc:
         print(f"3dmf: error: rendering needs VTK and pyvista ({exc})", file=sys.stderr)
         return EXIT_ERRORS
+    scene = _evaluate(doc, args.file)
+    if scene is None:
+        return EXIT_ERRORS
+    _report_evaluation(scene, args.file)  # warnings: the image is still made from everything else
     try:
-        image, scene = render(doc, args.size, args.view, args.aa)
+        image, scene = render(doc, args.size, args.view, args.aa, scene=scene)
     except Exception as exc:  # a VTK/driver failure must still be one line (and is a bug to report)
         print(f"3dmf: error: rendering {args.file} failed ({type(exc).__name__}: {exc})", file=sys.stderr)
         return EXIT_ERRORS
@@ -365,8 +417,6 @@ def cmd_render(args) -> int:
         tmp.unlink(missing_ok=True)
         print(f"3dmf: error: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_ERRORS
-    for note in scene.notes:
-        print(f"3dmf: {args.file}: note: {note}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -379,9 +429,13 @@ def cmd_pick(args) -> int:
     except ImportError as exc:
         print(f"3dmf: error: picking needs VTK and pyvista ({exc})", file=sys.stderr)
         return EXIT_ERRORS
+    scene = _evaluate(doc, args.file)
+    if scene is None:
+        return EXIT_ERRORS
+    _report_evaluation(scene, args.file)
     x, y = args.at
     try:
-        hits = pick(doc, x, y, args.size, args.view, args.pick_id, args.mode)
+        hits = pick(doc, x, y, args.size, args.view, args.pick_id, args.mode, scene=scene)
     except ValueError as exc:
         print(f"3dmf: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

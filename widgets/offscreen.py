@@ -16,11 +16,14 @@ def _prepare_vtk() -> None:
         os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = "vtkEGLRenderWindow"
 
 
-def render(doc, size: tuple[int, int] | None = None, view: str = "file", antialias: bool = False):
-    """Evaluate and render ``doc``; returns (height, width, 3) uint8 RGB, top row first, and the scene."""
+def render(doc, size: tuple[int, int] | None = None, view: str = "file", antialias: bool = False, scene=None):
+    """Evaluate and render ``doc``; returns (height, width, 3) uint8 RGB, top row first, and the scene.
+
+    ``scene``: ``doc`` evaluated already (the CLI evaluates first, to report evaluation on its own).
+    """
     from .scene_vtk import numpy_image
 
-    renderer, window, scene = _stage(doc, size, view, antialias)
+    renderer, window, scene = _stage(doc, size, view, antialias, scene)
     window.Render()
     image = numpy_image(window)
     window.Finalize()
@@ -28,7 +31,7 @@ def render(doc, size: tuple[int, int] | None = None, view: str = "file", antiali
 
 
 def pick(doc, x: float, y: float, size: tuple[int, int] | None = None, view: str = "file",
-         pick_id: int | None = None, mode: str = "file"):
+         pick_id: int | None = None, mode: str = "file", scene=None):
     """Hits under pixel (x, y) (0, 0 = top left) of the image :func:`render` would make, nearest first.
 
     The camera is set exactly as for rendering, so a pixel showing an object
@@ -38,7 +41,7 @@ def pick(doc, x: float, y: float, size: tuple[int, int] | None = None, view: str
 
     from .picking import ray_at
 
-    renderer, window, scene = _stage(doc, size, view, False)
+    renderer, window, scene = _stage(doc, size, view, False, scene)
     width, height = window.GetSize()
     if not (0 <= x < width and 0 <= y < height):
         window.Finalize()
@@ -48,8 +51,8 @@ def pick(doc, x: float, y: float, size: tuple[int, int] | None = None, view: str
     return pick_ray(scene, origin, direction, pick_id=pick_id, mode=mode, tolerance=tolerance, slope=slope)
 
 
-def _stage(doc, size, view: str, antialias: bool):
-    """Renderer, window and scene set up as the file's camera (or ``view``) shows it."""
+def _stage(doc, size, view: str, antialias: bool, scene=None):
+    """Renderer, window and scene (``doc`` evaluated, unless given) set up as the file's camera (or ``view``) shows it."""
     _prepare_vtk()
     import vtk
     from threedmf.model.scene import evaluate
@@ -57,7 +60,8 @@ def _stage(doc, size, view: str, antialias: bool):
     from .scene_builder import SceneBuilder
     from .scene_vtk import set_camera
 
-    scene = evaluate(doc)
+    if scene is None:
+        scene = evaluate(doc)
     width, height = size or scene.image_size or (800, 600)
     renderer = vtk.vtkRenderer()
     window = vtk.vtkRenderWindow()
