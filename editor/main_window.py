@@ -59,6 +59,8 @@ class MainWindow(QMainWindow):
         self.undo_view.setObjectName("undoHistory")
         self.undo_view.setEmptyLabel("<opened>")
         self.findings = FindingsView(self.session)
+        self.findings.show_evaluation(self.scene_view.evaluation_findings)  # the view evaluated before the dock existed
+        self.scene_view.evaluated.connect(self.findings.show_evaluation)
         self.hit_list = HitList(self.session)
         self.scene_view.picking.hits_changed.connect(self.hit_list.set_hits)
         self.console = Console(self.session, self)
