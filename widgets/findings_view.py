@@ -1,8 +1,12 @@
-"""The findings of the open document as a table: severity, message, location, path.
+"""The findings of the open document as a table: severity, message, location, path, source.
 
-Rows come from ``doc.findings`` (what the reader noticed) plus, after
-"Validate", the semantic checks of :func:`threedmf.model.validate.validate`
-run in full (``deep=True``, as ``3dmf validate`` does).  Clicking a row
+Rows come from ``doc.findings`` (source "reading": what the reader noticed),
+after "Validate" the semantic checks of :func:`threedmf.model.validate.validate`
+run in full (``deep=True``, as ``3dmf validate`` does; source "validation"),
+and the findings of the latest scene evaluation (source "evaluation": what the
+3D view could not draw faithfully, such as clipped subdivision), which the
+view hands over after every full or incremental evaluation through
+:meth:`FindingsView.show_evaluation`.  Clicking a row
 selects the object it names, so the tree, the 3D view and the property panel
 all go there.  A table model rather than a table widget: files with
 thousands of findings exist.
@@ -25,7 +29,8 @@ from threedmf.model.paths import format_path, parse_path
 
 from .session_api import SessionAPI
 
-COLUMNS = ("Severity", "Message", "Location", "Path")
+COLUMNS = ("Severity", "Message", "Location", "Path", "Source")
+READING, VALIDATION, EVALUATION = "reading", "validation", "evaluation"
 _ORDER = {ERROR: 0, WARNING: 1}
 
 
@@ -33,10 +38,12 @@ class FindingsModel(QAbstractTableModel):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.rows: list[Finding] = []
+        self.sources: list[str] = []  # per row: READING, VALIDATION or EVALUATION
 
-    def set_findings(self, findings: list[Finding]) -> None:
+    def set_findings(self, findings: list[Finding], sources: list[str] | None = None) -> None:
         self.beginResetModel()
         self.rows = list(findings)
+        self.sources = list(sources) if sources is not None else [READING] * len(self.rows)
         self.endResetModel()
 
     def rowCount(self, parent=None) -> int:  # Qt's name
@@ -55,7 +62,7 @@ class FindingsModel(QAbstractTableModel):
             return None
         f = self.rows[index.row()]
         if role == Qt.ItemDataRole.DisplayRole:
-            return (f.severity, f.message, str(f.location), f.path)[index.column()]
+            return (f.severity, f.message, str(f.location), f.path, self.sources[index.row()])[index.column()]
         if role == Qt.ItemDataRole.ToolTipRole:
             return f.format()
         return None
@@ -94,6 +101,8 @@ class FindingsView(QWidget):
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addLayout(bar)
         layout.addWidget(self.table)
+        self._document: list[tuple[Finding, str]] = []  # reading (+ validation) findings of the document
+        self._evaluation: list[Finding] = []  # the latest evaluation's, replaced by each evaluation
         session.replaced.connect(self.refresh)
         self.refresh()
 
@@ -102,8 +111,22 @@ class FindingsView(QWidget):
         return list(self.model.rows)
 
     def refresh(self) -> None:
-        """Show the document's own findings (from reading it)."""
-        self._show(list(self.session.doc.findings))
+        """Show the document's own findings (from reading it); a new document's evaluation is still to come."""
+        self._document = [(f, READING) for f in self.session.doc.findings]
+        self._evaluation = []
+        self._update()
+
+    def show_evaluation(self, findings: list[Finding]) -> None:
+        """The latest scene evaluation's findings, in place of the previous evaluation's (the 3D view calls this)."""
+        findings = list(findings)
+        if findings == self._evaluation:
+            return  # an edit that changed nothing here: keep the table (and its selected row) as it is
+        self._evaluation = findings
+        self._update()
+
+    @property
+    def evaluation_findings(self) -> list[Finding]:
+        return list(self._evaluation)
 
     def validate(self) -> list[Finding]:
         """Run the full validation now and show the reader's findings plus any new ones."""
@@ -111,6 +134,7 @@ class FindingsView(QWidget):
 
         doc = self.session.doc
         findings = list(doc.findings)
+        sources = [READING] * len(findings)
         seen = {(f.path, f.message) for f in findings}
         for path, node, severity, message in validate(doc, deep=True):
             key = (format_path(path), message)
@@ -118,13 +142,17 @@ class FindingsView(QWidget):
                 seen.add(key)
                 loc = Location(offset=node.loc) if node.loc is not None and doc.encoding == "binary" else Location()
                 findings.append(Finding(severity, message, key[0], loc))
-        self._show(findings)
+                sources.append(VALIDATION)
+        self._document = list(zip(findings, sources))
+        self._update()
         self.validated.emit(len(findings))
         return findings
 
-    def _show(self, findings: list[Finding]) -> None:
-        findings.sort(key=lambda f: _ORDER.get(f.severity, 2))  # stable: file order within a severity
-        self.model.set_findings(findings)
+    def _update(self) -> None:
+        rows = self._document + [(f, EVALUATION) for f in self._evaluation]
+        rows.sort(key=lambda row: _ORDER.get(row[0].severity, 2))  # stable: reading, validation, evaluation order within a severity
+        findings = [f for f, _ in rows]
+        self.model.set_findings(findings, [source for _, source in rows])
         errors = sum(f.severity == ERROR for f in findings)
         warnings = sum(f.severity == WARNING for f in findings)
         self.summary.setText(f"{errors} error(s), {warnings} warning(s), {len(findings) - errors - warnings} note(s)")

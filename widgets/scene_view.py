@@ -147,6 +147,7 @@ class SceneView(QWidget):
     rendered = Signal()  # after every frame the view renders (the bench waits on it)
     build_started = Signal()  # a new document is being built in the background (the view is empty meanwhile)
     build_finished = Signal()  # ... and is now drawn
+    evaluated = Signal(object)  # the findings (list of Finding) of each new evaluation, full or incremental
 
     def __init__(self, session: SessionAPI, parent: QWidget | None = None):
         super().__init__(parent)
@@ -288,6 +289,7 @@ class SceneView(QWidget):
             self.builder.update(self.session.doc, change if self._changes_known else None)
             self._changes_known = True
             self._refresh_cameras()
+            self._emit_evaluated()
         elif pending == "visibility":
             self.builder.refresh()
         if pending is not None:
@@ -333,6 +335,7 @@ class SceneView(QWidget):
         t0 = time.perf_counter()
         self.builder.install(result)
         self.last_update_ms = (time.perf_counter() - t0) * 1000
+        self._emit_evaluated()
         batches = upload_batches(self.builder.built)
         self._staging = (result.scene, batches)
         for batch in batches:
@@ -413,6 +416,16 @@ class SceneView(QWidget):
 
     def _rebuild(self) -> None:
         self._show_scene(self.builder.build(self.session.doc))
+        self._emit_evaluated()
+
+    @property
+    def evaluation_findings(self) -> list:
+        """What the latest evaluation could not draw faithfully (``Scene.findings``; empty while a build runs)."""
+        scene = self.builder.scene
+        return list(scene.findings) if scene is not None else []
+
+    def _emit_evaluated(self) -> None:
+        self.evaluated.emit(self.evaluation_findings)
 
     def _show_scene(self, scene) -> None:
         """Background, highlight, cameras and a reset view for a newly built scene, then one frame."""
