@@ -4,8 +4,15 @@ The recovery copy is binary 3DMF written atomically (temp file + rename, as
 every save), beside a small JSON sidecar naming the original file and the
 time.  A save, or closing without saving, removes both; files left behind
 mean the editor did not end normally, and the next start offers to restore
-them.  The sidecar carries the writer's process id so a second editor
-running at the same time does not mistake the first one's files for a crash.
+them.
+
+The sidecar names the writer (:mod:`.process_identity`: pid, process start
+time, boot id, host) so a second editor running at the same time does not
+mistake the first one's files for a crash, while a crashed editor's files are
+still offered when its pid has since been given to another process (common
+after a reboot).  A recovery file that cannot be read is offered once: the
+attempt moves it (and its sidecar) into the ``broken/`` subfolder with a time
+stamp in the name, and the message says where; it is not offered again.
 """
 from __future__ import annotations
 
@@ -20,10 +27,19 @@ from PySide6.QtCore import QObject, QStandardPaths, QTimer, Signal
 from threedmf.io import read, write
 from threedmf.model.document import Document
 
+from . import process_identity
+from .process_identity import Identity
+
+BROKEN = "broken"  # subfolder for recovery files that could not be read (kept for inspection, never offered again)
+
 
 def default_folder() -> Path:
     base = QStandardPaths.writableLocation(QStandardPaths.StandardLocation.AppDataLocation)
     return Path(base or Path.home() / ".3dmf-studio") / "recovery"
+
+
+class RecoveryUnreadable(Exception):
+    """A recovery file could not be read; it has been moved aside (the message says where)."""
 
 
 @dataclass
@@ -38,8 +54,16 @@ class Recovery:
     byteorder: str = "big"
 
     def load(self) -> Document:
-        """The recovered document, remembering where it really belongs (so Save goes to the original)."""
-        doc = read(self.data)
+        """The recovered document, remembering where it really belongs (so Save goes to the original).
+
+        A file that cannot be read is moved aside first (see :meth:`set_aside`), so it is offered this once
+        only; :class:`RecoveryUnreadable` then says why and where it went."""
+        try:
+            doc = read(self.data)
+        except Exception as exc:  # ThreeDMFError, OSError, or a reader defect: all mean "cannot restore this"
+            moved = self.set_aside()
+            where = f"; it was moved to {moved}" if moved is not None else ""
+            raise RecoveryUnreadable(f"the recovery file could not be read ({exc}){where}") from exc
         doc.path = self.original
         doc.encoding, doc.byteorder = self.encoding, self.byteorder
         return doc
@@ -51,23 +75,45 @@ class Recovery:
             except FileNotFoundError:
                 pass
 
+    def set_aside(self) -> Path | None:
+        """Move the data file and its sidecar into ``broken/`` as NAME.unreadable-TIMESTAMP.EXT; the data file's new
+        path (None when it could not be moved, then it is deleted so it is not offered at every start)."""
+        broken = self.data.parent / BROKEN
+        stamp = time.strftime("%Y%m%dT%H%M%S")
+        moved = None
+        for p in (self.data, self.sidecar):
+            if not p.exists():
+                continue
+            target = broken / f"{p.stem}.unreadable-{stamp}{p.suffix}"
+            try:
+                broken.mkdir(parents=True, exist_ok=True)
+                os.replace(p, target)
+            except OSError:
+                try:
+                    p.unlink()
+                except OSError:
+                    pass
+                continue
+            if p == self.data:
+                moved = target
+        return moved
 
-def _alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    except OSError:
-        return False
-    return True
+
+def owner(info: dict) -> Identity | None:
+    """The editor a sidecar names (its ``pid``, ``start_time``, ``boot_id`` and ``host``; older sidecars: ``pid``)."""
+    return Identity.from_json(info)
+
+
+def _alive(info: dict) -> bool:
+    return process_identity.is_running(owner(info))
 
 
 def pending(folder: Path | None = None) -> list[Recovery]:
-    """Recovery files from editors that are no longer running, newest first."""
+    """Recovery files from editors that are no longer running, newest first.
+
+    A sidecar that cannot be parsed (sidecars are replaced atomically, so a running editor's is always whole)
+    belongs to nobody: its data file is offered as an untitled document.  A sidecar whose data file is gone and
+    whose editor has ended is removed."""
     folder = Path(folder) if folder is not None else default_folder()
     if not folder.is_dir():
         return []
@@ -76,12 +122,24 @@ def pending(folder: Path | None = None) -> list[Recovery]:
         data = sidecar.with_suffix(".3dmf")
         try:
             info = json.loads(sidecar.read_text(encoding="utf-8"))
+            if not isinstance(info, dict):
+                raise ValueError("not a JSON object")
+        except FileNotFoundError:
+            continue  # its editor discarded it just now
         except (OSError, ValueError):
+            info = {}
+        if info and _alive(info):
             continue
-        if not data.exists() or _alive(int(info.get("pid", -1))):
+        if not data.exists():
+            Recovery(data, sidecar, None, 0).discard()  # left by an editor that ended between its two deletes
             continue
-        found.append(Recovery(data, sidecar, info.get("original"), float(info.get("time", 0)),
-                              info.get("encoding", "binary"), info.get("byteorder", "big")))
+        try:
+            saved_at = float(info.get("time", 0) or data.stat().st_mtime)
+        except (OSError, TypeError, ValueError):
+            saved_at = 0.0
+        original = info.get("original")
+        found.append(Recovery(data, sidecar, original if isinstance(original, str) else None, saved_at,
+                              str(info.get("encoding", "binary")), str(info.get("byteorder", "big"))))
     return sorted(found, key=lambda r: -r.saved_at)
 
 
@@ -95,6 +153,7 @@ class Autosave(QObject):
         super().__init__(parent)
         self.session = session
         self.folder = Path(folder) if folder is not None else default_folder()
+        self.owner = process_identity.current()  # what the sidecar records, so pending() can tell us from a crash
         stem = f"recovery-{os.getpid()}-{uuid.uuid4().hex[:8]}"
         self.data_path = self.folder / f"{stem}.3dmf"
         self.sidecar_path = self.folder / f"{stem}.json"
@@ -114,7 +173,7 @@ class Autosave(QObject):
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
             write(doc, self.data_path, encoding="binary", byteorder="big")
-            info = {"original": doc.path, "time": time.time(), "pid": os.getpid(),
+            info = {"original": doc.path, "time": time.time(), **self.owner.to_json(),  # pid, start_time, boot_id, host
                     "encoding": doc.encoding, "byteorder": doc.byteorder}
             tmp = self.sidecar_path.with_suffix(".json.tmp")
             tmp.write_text(json.dumps(info), encoding="utf-8")

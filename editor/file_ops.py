@@ -11,7 +11,16 @@ leaves the original file untouched.
 Another program may rewrite the file while it is open here.  The file's
 :func:`disk_stamp` is recorded when it is opened (before it is read) and when
 it is saved; saving over it when the stamp on disk is different asks first
-(Overwrite / Cancel), so someone else's changes are not lost silently.
+(Overwrite / Cancel), so someone else's changes are not lost silently.  While
+the file is open a :class:`~.watcher.DiskWatcher` compares the file with that
+stamp whenever the file or its folder changes (``watcher.changed`` /
+``watcher.deleted``; :class:`~.watcher.DiskPrompt` shows the info bar), and our
+own writes pause it.  Opening (or saving as) a file also leaves a record that
+this window has it open (:mod:`.file_owners`); when other running editors have
+it open too, ``also_open`` says so.
+
+Every write of the document goes through :meth:`FileOps._write` (Save, Save
+As; the recovery copy is in :mod:`.autosave`).
 """
 from __future__ import annotations
 
@@ -23,10 +32,12 @@ from PySide6.QtCore import QObject, Signal
 from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 from threedmf.model.document import Document
 
-SAVE, DISCARD, CANCEL = "save", "discard", "cancel"
+from .file_owners import OpenFileRecords, describe
+from .watcher import DiskStamp, DiskWatcher, disk_stamp
 
-#: What identifies a file's content on disk without reading it: (mtime in ns, size, inode, device).
-DiskStamp = tuple[int, int, int, int]
+__all__ = ["FileOps", "DiskStamp", "disk_stamp", "SAVE", "DISCARD", "CANCEL", "SAVE_FILTERS", "OPEN_FILTER"]
+
+SAVE, DISCARD, CANCEL = "save", "discard", "cancel"
 
 #: Save As choices: dialog filter -> (encoding, byte order).
 SAVE_FILTERS = {
@@ -48,18 +59,6 @@ def _default_ask_save(parent: QWidget, name: str) -> str:
         QMessageBox.StandardButton(answer), CANCEL)
 
 
-def disk_stamp(path: str | os.PathLike) -> DiskStamp | None:
-    """The file's :data:`DiskStamp`, or None when there is no file there.
-
-    The inode is part of it because editors and our own atomic save replace a file by renaming a new one over it,
-    which can keep the size and (within a coarse clock) the modification time."""
-    try:
-        st = os.stat(path)
-    except OSError:
-        return None
-    return (st.st_mtime_ns, st.st_size, st.st_ino, st.st_dev)
-
-
 def _default_ask_overwrite(parent: QWidget, name: str) -> bool:
     box = QMessageBox(QMessageBox.Icon.Warning, "File changed on disk",
                       f"{name} has been changed on disk since you opened it.", QMessageBox.StandardButton.Cancel, parent)
@@ -76,8 +75,10 @@ class FileOps(QObject):
     opened = Signal(str)  # a document was opened (its path), or "" for New
     saved = Signal(str)  # path written
     message = Signal(str)  # for the status bar
+    also_open = Signal(str)  # "NAME is also open in another 3DMF Studio window (pid N)", at open / save as
 
-    def __init__(self, window: QWidget, session, settings, loader, autosave=None):
+    def __init__(self, window: QWidget, session, settings, loader, autosave=None,
+                 records_folder: str | os.PathLike | None = None):
         super().__init__(window)
         self.window = window
         self.session = session
@@ -94,6 +95,13 @@ class FileOps(QObject):
         # The file the current document was read from or last saved to, as it was on disk then (None: no such file).
         self._on_disk: tuple[str, DiskStamp] | None = None
         self._opening: tuple[str, DiskStamp | None] | None = None  # stamp taken before the loader read the file
+        self.watcher = DiskWatcher(lambda: self._on_disk, self)
+        if records_folder is None:
+            from .autosave import default_folder
+
+            recovery = autosave.folder if autosave is not None else default_folder()
+            records_folder = Path(recovery).parent / "open-files"  # beside the recovery folder, shared by all editors
+        self.open_records = OpenFileRecords(records_folder)
         session.replaced.connect(self._forget_disk_state)  # also when a document arrives by other ways (recovery)
         loader.finished.connect(self._loaded)
         loader.failed.connect(self._failed)
@@ -130,6 +138,7 @@ class FileOps(QObject):
         if not self.maybe_save():
             return False
         self._replace(Document())
+        self.open_records.release()
         self.opened.emit("")
         return True
 
@@ -169,6 +178,8 @@ class FileOps(QObject):
         errors = len(doc.errors)
         self.message.emit(f"Opened {doc.path} ({len(doc.findings)} finding(s), {errors} error(s))")
         self.opened.emit(doc.path or "")
+        if doc.path:
+            self._claim(doc.path)
 
     def _failed(self, path: str, message: str) -> None:
         self.message.emit(f"Could not open {path}")
@@ -182,9 +193,29 @@ class FileOps(QObject):
     # -- the file on disk --------------------------------------------------------------------------
     def _forget_disk_state(self) -> None:
         self._on_disk = None
+        self.watcher.stop()
 
     def _remember_disk_state(self, path: str, stamp: DiskStamp | None) -> None:
         self._on_disk = (os.path.realpath(path), stamp) if stamp is not None else None
+        if self._on_disk is None:
+            self.watcher.stop()
+        else:
+            self.watcher.follow(path, stamp)
+
+    def known_stamp(self) -> tuple[str, DiskStamp] | None:
+        """(real path, stamp) of the file as it was when opened or last saved here; None when there is none."""
+        return self._on_disk
+
+    # -- other windows on the same file -----------------------------------------------------------
+    def _claim(self, path: str) -> None:
+        others = self.open_records.claim(path)
+        if others:
+            self.also_open.emit(describe(Path(path).name, others))
+
+    def release(self) -> None:
+        """The window closes: drop its open-file record and stop watching."""
+        self.open_records.release()
+        self.watcher.stop()
 
     def changed_on_disk(self, path: str | os.PathLike) -> bool:
         """True when ``path`` is the file the document came from (or was last saved to) and another program has
@@ -216,21 +247,20 @@ class FileOps(QObject):
 
     def save_as(self, path: str | os.PathLike, encoding: str = "binary", byteorder: str = "big") -> bool:
         """Write the document to ``path`` atomically; on failure say why and leave any existing file untouched."""
-        from threedmf.io import write
-
         doc = self.session.doc
         path = str(path)
         if self.changed_on_disk(path) and not self.ask_overwrite(Path(path).name):
             self.message.emit(f"Not saved: {path} was changed on disk since it was opened")
             return False
         try:
-            notes = write(doc, path, encoding=encoding, byteorder=byteorder)
+            notes = self._write(doc, path, encoding, byteorder)
         except OSError as exc:
             return self._save_failed(path, exc.strerror or str(exc))
         except Exception as exc:  # WriteError: an object that cannot be represented (names which one)
             return self._save_failed(path, str(exc))
+        moved = doc.path is None or os.path.realpath(doc.path) != os.path.realpath(path)
         doc.path, doc.encoding, doc.byteorder = path, encoding, byteorder
-        self._remember_disk_state(path, disk_stamp(path))
+        self._remember_disk_state(path, disk_stamp(path))  # our own write: the watcher compares with this stamp
         self.session.mark_saved()
         if self.autosave is not None:
             self.autosave.discard()
@@ -238,7 +268,17 @@ class FileOps(QObject):
         extra = f"; {len(notes)} note(s): " + "; ".join(f.message for f in notes[:3]) if notes else ""
         self.message.emit(f"Saved {path} ({encoding}{', ' + byteorder + '-endian' if encoding == 'binary' else ''}){extra}")
         self.saved.emit(path)
+        if moved:
+            self._claim(path)
         return True
+
+    def _write(self, doc: Document, path: str, encoding: str, byteorder: str) -> list:
+        """The one place the editor writes a document file (the safe writer of :mod:`threedmf.io`), with the
+        watcher paused so our own write is never taken for another program's."""
+        from threedmf.io import write
+
+        with self.watcher.paused():
+            return write(doc, path, encoding=encoding, byteorder=byteorder)
 
     def _save_failed(self, path: str, reason: str) -> bool:
         where = Path(path)

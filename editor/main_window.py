@@ -31,9 +31,11 @@ from .clipboard import Clipboard
 from .console import Console
 from .edit_actions import EditActions
 from .file_ops import FileOps
+from .info_bar import InfoArea
 from .loader import Loader, LoadProgress
 from .session import Session
 from .settings import Settings
+from .watcher import DiskPrompt
 
 APP_NAME = "3DMF Studio"
 
@@ -98,6 +100,11 @@ class MainWindow(QMainWindow):
         self.file_ops.saved.connect(self.update_title)
         self.setAcceptDrops(True)
         self.settings.restore_window(self)
+        # notices across the top (file changed on disk, also open elsewhere); made after the layout is restored,
+        # so a saved layout never shows an empty strip
+        self.info_area = InfoArea(self)
+        self.addToolBar(Qt.ToolBarArea.TopToolBarArea, self.info_area)
+        self.disk_prompt = DiskPrompt(self, self.file_ops, self.info_area)
         self.update_title()
 
     # -- layout ------------------------------------------------------------------------
@@ -194,6 +201,7 @@ class MainWindow(QMainWindow):
         self.loader.wait()
         self.autosave.stop()
         self.autosave.discard()
+        self.file_ops.release()  # no longer "open in another window" for the others
         self.settings.save_window(self)
         self.scene_view.shutdown()  # release OpenGL before the widgets go
         event.accept()
