@@ -1,6 +1,6 @@
 """I/O benchmark: read, write and convert large synthetic 3DMF files (not part of the test suite).
 
-    python bench/io_bench.py [--quick] [--keep DIR]
+    python bench/io_bench.py [--quick] [--keep DIR] [--only WORD]
 
 Generates its own files (a Mesh of 1M vertices and 2M triangles, a TriMesh of
 1M points with vertex normals, a 1000x1000 TriGrid, 100k top-level Triangles;
@@ -8,6 +8,12 @@ each as text and binary), then measures every step in a fresh interpreter so
 that wall time includes start-up and peak memory is the process's own.  Each
 line is printed next to a same-run raw baseline: a process that reads and
 writes the same bytes without parsing them.
+
+The text reader's cost per object is measured apart ("many small objects"):
+100k text Triangles, 125,000 ``Box ( )`` and 500,000 stray ``)``, each read
+in a fresh process and printed with the ratio to the binary read of the same
+document (the stray ``)`` have no binary form: their baseline is 125,000
+``Box ( )`` in binary, a file of the same size).
 """
 from __future__ import annotations
 
@@ -31,6 +37,8 @@ TARGETS = {
     "convert mesh.bin binary->binary": (0.45, 200),
     "convert mesh.txt text->text": (3.0, None),
     "read-only triangles.bin": (0.25, None),
+    # a third of Apple's C parser on the same 100k text Triangles (2.8 s on this machine)
+    "small objects: 100k text Triangles": (1.0, None),
 }
 
 
@@ -68,6 +76,38 @@ def make_documents(scale: float):
     }
 
 
+def small_object_files(folder: Path, scale: float) -> list[tuple[str, Path, Path]]:
+    """(label, text file, binary file of the same document) for the per-object cost of the text reader."""
+    from threedmf.io import read, write
+
+    header = "3DMetafile ( 1 6 Normal toc> )\n"
+    n_box = int(125_000 * scale)
+    n_close = int(500_000 * scale)
+    boxes = folder / "boxes.txt"
+    boxes.write_text(header + "Box ( )\n" * n_box)
+    closes = folder / "closes.txt"
+    closes.write_text(header + ")\n" * n_close)
+    boxes_bin = folder / "boxes.bin"
+    write(read(boxes), boxes_bin, encoding="binary")
+    n_tri = int(100_000 * scale)
+    return [(f"{n_tri // 1000}k text Triangles", folder / "triangles.txt", folder / "triangles.bin"),
+            (f"{n_box:,} Box ( )", boxes, boxes_bin),
+            (f"{n_close:,} stray )", closes, boxes_bin)]
+
+
+def read_seconds(path: Path, repeat: int = 3) -> float:
+    """Median of ``repeat`` fresh processes of the read alone (interpreter start and imports excluded)."""
+    times = []
+    for _ in range(repeat):
+        proc = subprocess.run([sys.executable, "-c",
+                               f"from threedmf.io import read\nimport time\nt = time.perf_counter()\nread({str(path)!r})\n"
+                               f"print(time.perf_counter() - t)"], capture_output=True, text=True, cwd=ROOT)
+        if proc.returncode:
+            raise SystemExit(f"reading {path} failed:\n{proc.stderr}")
+        times.append(float(proc.stdout.split()[0]))
+    return sorted(times)[len(times) // 2]
+
+
 def run_child(code: str) -> tuple[float, float]:
     """Wall seconds and peak RSS (MB) of a fresh interpreter running ``code``."""
     t = time.perf_counter()
@@ -100,7 +140,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="a tenth of the sizes (smoke run)")
     ap.add_argument("--keep", metavar="DIR", help="write the generated files here and keep them")
+    ap.add_argument("--only", metavar="WORD", help="measure only the steps whose label contains WORD "
+                                                   "(e.g. 'small' for the many-small-objects lines)")
     args = ap.parse_args()
+    wanted = (lambda label: args.only.lower() in label.lower()) if args.only else (lambda label: True)
     sys.path.insert(0, str(ROOT))
     from threedmf.io import write
 
@@ -109,7 +152,10 @@ def main() -> None:
     print(f"generating files in {folder} ...", flush=True)
     t = time.perf_counter()
     files = {}
-    docs = make_documents(0.1 if args.quick else 1.0)
+    scale = 0.1 if args.quick else 1.0
+    docs = make_documents(scale)
+    if args.only and "small" in args.only.lower():
+        docs = {"triangles": docs["triangles"]}  # the small-object lines need only these files
     for name, doc in docs.items():
         for enc, ext in (("binary", "bin"), ("text", "txt")):
             path = folder / f"{name}.{ext}"
@@ -122,8 +168,25 @@ def main() -> None:
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} cpus\n", flush=True)
 
     rows: list = []
+    print("many small objects (text reader cost per object; read only, median of 3 fresh processes):", flush=True)
+    for label, text_path, bin_path in small_object_files(folder, scale):
+        label = f"small objects: {label}"
+        if not wanted(label):
+            continue
+        secs = read_seconds(text_path)
+        base = read_seconds(bin_path)
+        target = TARGETS.get(label)
+        verdict = ""
+        if target:
+            verdict = f"target <= {target[0]} s: " + ("MET" if secs <= target[0] else "MISSED")
+            rows.append((label, secs, 0, 0, 0, 0, verdict))
+        print(f"  {label:<40} {secs:6.3f} s | binary {bin_path.name} {base:6.3f} s | x{secs / base:5.1f}  {verdict}",
+              flush=True)
+    if args.only and "small" in args.only.lower():
+        files = {}
     raw_read = "data = open({p!r}, 'rb').read()"
     raw_copy = "data = open({p!r}, 'rb').read(); open({o!r}, 'wb').write(data)"
+    files = {key: path for key, path in files.items() if wanted(f"read {path.name}") or wanted(f"convert {path.name}")}
     for (name, enc), path in files.items():
         out = folder / f"out-{name}.{'bin' if enc == 'binary' else 'txt'}"
         size = path.stat().st_size
