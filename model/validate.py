@@ -11,6 +11,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
+from .attribute_arrays import ARRAY_POSITIONS
 from .node import Node, Ref, UnknownNode
 from .scene.pixels import PIXMAP_TYPES
 from .values import Ragged
@@ -202,11 +203,11 @@ def _check_trimesh(node: Node, deep: bool) -> Iterator[Issue]:
         if np.any((pe >= len(pts)) & (pe != 0xFFFFFFFF)) or np.any((te >= len(tris)) & (te != 0xFFFFFFFF)):
             yield "warning", "TriMesh edge refers to a point or triangle that does not exist (invalid topology)"
     arrays = [c for c in node.children if c.type is not None and c.type.name == "AttributeArray" and not isinstance(c, Ref)]
-    for pos, count_field, what in ((0, "numTriangleAttributeTypes", "triangle"), (1, "numEdgeAttributeTypes", "edge"),
-                                   (2, "numVertexAttributeTypes", "vertex")):
+    for pos, where in ARRAY_POSITIONS.items():
         have = sum(1 for a in arrays if a.fields.get("positionOfArray") == pos)
-        if have != f.get(count_field, 0):
-            yield "warning", f"TriMesh declares {f.get(count_field)} {what} attribute types but has {have} AttributeArray(s) for them"
+        if have != f.get(where.types_field, 0):
+            yield "warning", (f"TriMesh declares {f.get(where.types_field)} {where.element} attribute types but has {have} "
+                              "AttributeArray(s) for them")
     if tris.size and (len(tris) <= QUICK_FACE_LIMIT or deep):
         p = np.asarray(pts, np.float64)
         t = tris.astype(np.int64)

@@ -38,6 +38,8 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from ..attribute_arrays import ARRAY_POSITIONS
+from ..catalogue_data import ATTRIBUTE_ARRAY_TYPES
 from ..findings import ERROR, INFO, WARNING, Finding
 from ..node import Node, Ref, UnknownNode
 from ..paths import format_path
@@ -45,6 +47,9 @@ from .drawitem import CameraItem, DrawItem, LightItem, Material, Scene
 from .pixels import PixelError, decode_bitmap, decode_image
 from .tessellate import TESSELLATORS, TRIANGLE_BUDGET, Piece, Subdivision, cap_pieces, trimesh_edges
 from .transforms import IDENTITY, MATRIX_OF, apply, apply_vectors
+
+#: TriMesh AttributeArray attributes the renderer draws (the others are kept, not drawn).
+DRAWN_ARRAY_ATTRIBUTES = frozenset({"DiffuseColor", "TransparencyColor", "Normal", "SurfaceUV", "ShadingUV"})
 
 INLINE, DO_NOT_DRAW, DO_NOT_PICK = 0x01, 0x02, 0x10
 ORDERED = ["transform", "style", "attribute-set", "shader", "geometry", "group"]
@@ -478,25 +483,24 @@ class Traversal:
             uvs = _uv_for(sets, item.point_parts)
             if uvs is not None:
                 item.uvs = uvs
-        uv_kind = 0
+        uv_name = None
         for arr in arrays:
             f = arr.fields
-            kind, pos = _int(f.get("attributeType", 0)), _int(f.get("positionOfArray", 0))
-            width = {5: 3, 8: 3, 3: 3, 1: 2, 2: 2}.get(kind)
-            if width is None:
+            name, width = ATTRIBUTE_ARRAY_TYPES.get(_int(f.get("attributeType", 0)), (None, 0))
+            where = ARRAY_POSITIONS.get(_int(f.get("positionOfArray", 0)))
+            if name not in DRAWN_ARRAY_ATTRIBUTES or where is None:
                 continue
             values = np.asarray(f.get("values", ()), np.float64).reshape(-1)
             if values.size % width:
                 self.finding(WARNING, arr, path, f"{values.size} values do not make rows of {width}; ignored")
                 continue
             rows = values.reshape(-1, width)
-            if pos == 1 and item.kind == "lines" and kind == 5:  # edge colours of an edge-filled TriMesh
+            element, colour = where.element, name in ("DiffuseColor", "TransparencyColor")
+            if element == "edge" and item.kind == "lines" and name == "DiffuseColor":  # edge colours of an edge-filled TriMesh
                 parts = item.cell_parts
-            elif pos == 0 and item.kind != "triangles":
-                continue
-            elif pos == 0 and kind in (5, 8):
+            elif element == "triangle" and item.kind == "triangles" and colour:
                 parts = item.cell_parts
-            elif pos == 2 and kind in (5, 8, 3, 1, 2):
+            elif element == "vertex":
                 parts = np.maximum(item.point_parts, 0)
             else:
                 continue
@@ -504,19 +508,20 @@ class Traversal:
                 self.finding(WARNING, arr, path, f"holds {len(rows)} entries but the object has {int(parts.max()) + 1} "
                                                  f"{'faces' if parts is item.cell_parts else 'points'}; ignored")
                 continue
-            if pos == 1 or (kind == 5 and pos == 0):
+            per_cell = element != "vertex"
+            if name == "DiffuseColor" and per_cell:
                 item.cell_colors = rows[parts]
-            elif kind == 5:
+            elif name == "DiffuseColor":
                 item.point_colors = rows[parts]
-            elif kind == 8 and pos == 0:
+            elif name == "TransparencyColor" and per_cell:
                 item.cell_opacity = rows.mean(axis=1)[parts]
-            elif kind == 8:
+            elif name == "TransparencyColor":
                 item.point_opacity = rows.mean(axis=1)[parts]
-            elif kind == 3:
+            elif name == "Normal":
                 item.normals = apply_vectors(matrix, rows)[parts]
-            elif kind >= uv_kind:  # ShadingUV wins over SurfaceUV
+            elif name == "ShadingUV" or uv_name != "ShadingUV":  # ShadingUV wins over SurfaceUV
                 item.uvs = rows[parts]
-                uv_kind = kind
+                uv_name = name
 
     def _sets_within(self, sets: dict[int, dict], size: int, list_node: Node, path: Path, what: str) -> dict[int, dict]:
         beyond = [k for k in sets if k >= size or k < 0]
