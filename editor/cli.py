@@ -1,4 +1,4 @@
-"""The ``3dmf`` command line: info, tree, validate, convert, render, edit.
+"""The ``3dmf`` command line: info, tree, validate, convert, render, pick, export, import, merge, edit.
 
 Non-GUI commands import only the model and io layers (no Qt, no VTK), so they
 start fast and run on machines without a display.  Every failure is one line
@@ -83,9 +83,38 @@ def build_parser() -> argparse.ArgumentParser:
                    help="camera, as for render")
     s.add_argument("--json", action="store_true", help="one JSON object per hit")
 
+    _add_interop_commands(sub)
+
     s = sub.add_parser("edit", help="open the editor window (on FILE, or on the bundled sample)")
     s.add_argument("file", nargs="?", help="3DMF file to open (default: the bundled sample)")
     return p
+
+
+def _add_interop_commands(sub) -> None:
+    """``export``, ``import`` and ``merge``: 3DMF to and from glTF/GLB, OBJ, PLY and STL (issue 10)."""
+    formats = ("glb", "gltf", "obj", "ply", "stl")
+    s = sub.add_parser("export", help="convert 3DMF files to glTF/GLB, OBJ, PLY or STL (batch, in parallel, with a loss report)")
+    s.add_argument("inputs", nargs="+", metavar="IN", help="3DMF files, or folders (their .3dmf/.3dm files)")
+    s.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="the output file (one input: its extension gives the format), or a folder (several inputs)")
+    s.add_argument("--format", choices=formats, type=str.lower, default=None, help="required with several inputs")
+    s.add_argument("--jobs", "-j", type=_non_negative, default=None, metavar="N", help="worker processes (default: the number of cores)")
+    s.add_argument("--report", default=None, metavar="REPORT.json", help="write the loss report of every input as JSON")
+    s.add_argument("--timeout", type=float, default=None, metavar="SECONDS", help="give up on one file after this long (default 600)")
+
+    s = sub.add_parser("import", help="convert a glTF/GLB, OBJ, PLY or STL file to 3DMF")
+    s.add_argument("input", metavar="IN")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.3dmf")
+    enc = s.add_mutually_exclusive_group()
+    enc.add_argument("--text", dest="encoding", action="store_const", const="text")
+    enc.add_argument("--binary", dest="encoding", action="store_const", const="binary", help="(the default)")
+    s.add_argument("--little-endian", action="store_true", help="binary only: write byte-swapped (FMD3) little-endian")
+
+    s = sub.add_parser("merge", help="write the meshes and textures of an edited glTF/GLB export back into the original 3DMF")
+    s.add_argument("original", metavar="ORIGINAL.3dmf")
+    s.add_argument("edited", metavar="EDITED.glb")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.3dmf")
+    s.add_argument("--report", default=None, metavar="REPORT.json", help="write what was merged and what was not as JSON")
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -133,7 +162,8 @@ class _VersionAction(argparse.Action):
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     handler = {"info": cmd_info, "tree": cmd_tree, "validate": cmd_validate, "convert": cmd_convert,
-               "render": cmd_render, "pick": cmd_pick, "edit": cmd_edit}[args.command]
+               "render": cmd_render, "pick": cmd_pick, "edit": cmd_edit,
+               "export": cmd_export, "import": cmd_import, "merge": cmd_merge}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:
@@ -459,6 +489,25 @@ def format_hit(hit) -> str:
     from threedmf.model.paths import format_path
 
     return f"{format_path(hit.path)}\t{hit.type_name}\tpick_id {pid}\t{part}{vertices}\tat {x:.6g} {y:.6g} {z:.6g}\tdistance {hit.distance:.6g}"
+
+
+def cmd_export(args) -> int:
+    from threedmf.editor.batch import DEFAULT_TIMEOUT, export_command
+
+    return export_command(args.inputs, args.output, args.format, args.jobs, args.report,
+                          DEFAULT_TIMEOUT if args.timeout is None else args.timeout)
+
+
+def cmd_import(args) -> int:
+    from threedmf.editor.batch import import_command
+
+    return import_command(args.input, args.output, args.encoding or "binary", args.little_endian)
+
+
+def cmd_merge(args) -> int:
+    from threedmf.editor.batch import merge_command
+
+    return merge_command(args.original, args.edited, args.output, args.report)
 
 
 def cmd_edit(args) -> int:
