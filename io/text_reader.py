@@ -25,6 +25,7 @@ from .groups import GroupSequence
 from .refs import link_references
 from .text_codec import decode_layout_text
 from .text_lex import LEAF_STOP_RE, NAME_CHUNK_RE, SKIP_RE, BadNumber, LineMap, Mismatch, Tok, Values, token_number
+from .text_runs import Run, RunReader
 
 MAX_DEPTH = 256
 try:  # a run of stray ')': possessive (Python 3.11+), so no backtracking state is kept per character
@@ -56,6 +57,8 @@ class TextReader:
         self.last_trimesh: Node | None = None
         self.types: dict[int, str] = {}  # custom codes declared by Type objects (for UnknownBinary carriers)
         self.depth = 0
+        self.runs = RunReader(data, self.text)
+        self.stacked: dict[str, list] = {}  # runs decoded as arrays, handed to validation
 
     # -- diagnostics ---------------------------------------------------------------
     def loc(self, offset: int) -> Location:
@@ -175,7 +178,7 @@ class TextReader:
         roots = self.read_sequence(top=True, path=())
         doc.roots = roots
         self.finish(doc)
-        for path, node, severity, message in validate(doc):
+        for path, node, severity, message in validate(doc, stacked=self.stacked):
             self.note(severity, message, node.loc if node.loc is not None else 0, path)
         doc.findings = self.log.finish()
         return doc
@@ -240,10 +243,31 @@ class TextReader:
                 self._label(group, label, start)
                 seq.begin(group, start)
                 continue
+            if label is None:
+                run = self.runs.read(name, start)
+                if run is not None:
+                    self._place_run(run, seq, outer_open + seq.open_groups)
+                    continue
             node = self.read_object(name, key, start, here, outer_open + seq.open_groups)
             self._label(node, label, start)
             seq.add(node)
         return seq.finish()
+
+    def _place_run(self, run: Run, seq: GroupSequence, open_groups: int) -> None:
+        """Place a run's objects; those it could not decode are read one by one, as without runs."""
+        if None not in run.nodes:
+            seq.extend(run.nodes)
+        else:
+            for i, node in enumerate(run.nodes):
+                if node is None:
+                    loc, body = run.locs[i], run.bodies[i]
+                    name = self.text[loc:body - 1].rstrip()  # as spelled (only blanks lie between it and '(')
+                    self.pos = body
+                    node = self.read_object(name, name.lower(), loc, seq.next_path(), open_groups)
+                seq.add(node)
+        for nodes, arrays in run.stacked:
+            self.stacked.setdefault(nodes[0].type.name, []).append((nodes, arrays))
+        self.pos = run.end
 
     def _skip_to_close(self, at: int) -> int:
         """Just past the ``)`` closing the scope at ``at``, or the end of the file."""
