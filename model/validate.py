@@ -27,8 +27,10 @@ def _vec(v) -> np.ndarray:
     return np.asarray(v, np.float64)
 
 
-def _det3(a, b, c) -> float:
-    return float(np.linalg.det(np.array([_vec(a), _vec(b), _vec(c)])))
+def _no_span(v: np.ndarray) -> np.ndarray:
+    """For vector triples ``v`` (n, 3, 3): which do not span 3-D space (one formula for one node or many)."""
+    scale = np.prod(np.sqrt(np.sum(v * v, axis=2)), axis=1)
+    return (np.abs(np.linalg.det(v)) <= EPS * np.maximum(scale, 1e-30)) | (scale == 0)
 
 
 def _independent(*names: str, what: str) -> Check:
@@ -37,13 +39,13 @@ def _independent(*names: str, what: str) -> Check:
         if any(v is None for v in vecs):
             return
         if len(vecs) == 3:
-            scale = np.prod([np.linalg.norm(_vec(v)) for v in vecs])
-            if abs(_det3(*vecs)) <= EPS * max(scale, 1e-30) or scale == 0:
+            if _no_span(np.array([[_vec(v) for v in vecs]]))[0]:
                 yield "warning", f"{node.type_name} is degenerate: its {what} do not span 3-D space"
         else:
             cross = np.cross(_vec(vecs[0]), _vec(vecs[1]))
             if np.linalg.norm(cross) <= EPS * max(np.linalg.norm(_vec(vecs[0])) * np.linalg.norm(_vec(vecs[1])), 1e-30):
                 yield "warning", f"{node.type_name} is degenerate: its {what} are zero or parallel"
+    check.triple = (names, what) if len(names) == 3 else None  # type: ignore[attr-defined]  # batched by _batch_triples
     return check
 
 
@@ -353,7 +355,35 @@ def _batch_triangles(nodes: list[Node], deep: bool, stacked: list) -> Iterator[t
             yield group[k], "warning", "Triangle is degenerate: it has no area (its vertices are collinear or coincide)"
 
 
+def _batch_triples(nodes: list[Node], deep: bool, stacked: list) -> Iterator[tuple[Node, str, str]]:
+    """Types whose first check is three independent vectors (Box, Ellipsoid, ...): 125,000 of them in one pass.
+
+    The other checks of the type still run per node, after it (the order check_node gives them).
+    """
+    checks = CHECKS[nodes[0].type.name]
+    names, what = checks[0].triple
+    rest = checks[1:]
+    try:
+        rows = [[node.fields.get(n) for n in names] for node in nodes]
+        have = [i for i, row in enumerate(rows) if not any(v is None for v in row)]
+        v = np.array([rows[i] for i in have], np.float64).reshape(len(have), 3, 3)
+    except (TypeError, ValueError):  # odd values somewhere: each node on its own says which
+        for node in nodes:
+            yield from ((node, severity, message) for severity, message in check_node(node, deep))
+        return
+    for k in np.flatnonzero(_no_span(v)).tolist():
+        node = nodes[have[k]]
+        yield node, "warning", f"{node.type_name} is degenerate: its {what} do not span 3-D space"
+    for node in nodes if rest else ():
+        for check in rest:
+            try:
+                yield from ((node, severity, message) for severity, message in check(node, deep))
+            except (TypeError, ValueError, IndexError, KeyError) as exc:
+                yield node, "warning", f"{node.type_name} could not be checked ({exc})"
+
+
 BATCH_CHECKS = {"Triangle": _batch_triangles}
+BATCH_CHECKS.update({name: _batch_triples for name, checks in CHECKS.items() if getattr(checks[0], "triple", None)})
 
 
 def validate(doc, deep: bool = False, stacked: dict | None = None,
