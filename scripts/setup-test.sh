@@ -128,6 +128,33 @@ ensure_project() {
     install_fingerprint >"$VENV/.threedmf-install-${extras:-base}"
 }
 
+# The Khronos glTF validator (npm package gltf-validator) for the glTF export tests, under $VENV/node;
+# tests/gltf_validator.py finds it there. Node.js comes from apt only when `node` is missing. Offline or
+# without npm this logs why and carries on: the validator tests then skip with that reason.
+GLTF_VALIDATOR_VERSION="2.0.0-dev.3.10"
+ensure_gltf_validator() {
+    local prefix="$VENV/node" pkg="$VENV/node/node_modules/gltf-validator/package.json"
+    if [ -f "$pkg" ] && grep -q "\"version\": *\"$GLTF_VALIDATOR_VERSION\"" "$pkg"; then
+        return 0
+    fi
+    if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+        if command -v apt-get >/dev/null 2>&1; then
+            (apt_install nodejs npm) || log "apt-get could not install nodejs npm"
+        fi
+    fi
+    if ! command -v npm >/dev/null 2>&1; then
+        log "npm not available: the glTF validator tests will be skipped"
+        return 0
+    fi
+    log "npm install gltf-validator@$GLTF_VALIDATOR_VERSION (into $prefix)"
+    mkdir -p "$prefix"
+    if ! npm install --prefix "$prefix" --no-audit --no-fund --silent --no-save \
+        "gltf-validator@$GLTF_VALIDATOR_VERSION" </dev/null >/dev/null 2>&1; then
+        log "npm install gltf-validator failed (offline?): the glTF validator tests will be skipped"
+    fi
+    return 0
+}
+
 run_tests() {
     cd "$REPO_ROOT"
     export QT_API=pyside6 QT_QPA_PLATFORM=xcb LIBGL_ALWAYS_SOFTWARE=1
@@ -147,6 +174,7 @@ main() {
     ensure_system_packages
     ensure_venv
     ensure_project test
+    ensure_gltf_validator
     run_tests "$@"
 }
 
