@@ -19,6 +19,12 @@ merging, polydata, normals, actors and mappers that no renderer knows yet)
 and may run in a worker thread; :meth:`SceneBuilder.install` only hands the
 finished actors to the renderer (a few milliseconds) and must run on the UI
 thread.  :meth:`SceneBuilder.build_scene` is the two in a row.
+
+An update can be split the same way: :meth:`SceneBuilder.prepare_update`
+(worker thread) makes the actors of the groups whose geometry changed, and
+:meth:`SceneBuilder.update_scene` given them (UI thread) only keeps, restyles
+and swaps actors, so re-evaluating a huge clipped subdivision after an edit
+does not hold the window.
 """
 from __future__ import annotations
 
@@ -53,6 +59,7 @@ class _Built:
     paths: tuple  # the item paths it draws
     items: list[DrawItem] = field(default_factory=list)
     indices: list[int] = field(default_factory=list)  # the values of the actor's ``item`` cell array, per item
+    styled: tuple | None = None  # (fill override, file lights) it was made with, when made ahead in a worker
 
 
 @dataclass
@@ -151,8 +158,33 @@ class SceneBuilder:
             return len(self.built)
         return self.update_scene(self.cache.evaluate(doc, change))
 
-    def update_scene(self, new_scene: Scene) -> int:
-        """Show ``new_scene``, keeping, restyling or rebuilding each actor. Returns rebuilt + restyled."""
+    def prepare_update(self, new_scene: Scene, cancelled: Callable[[], bool] | None = None) -> dict[tuple, _Built]:
+        """The actors :meth:`update_scene` would build anew for ``new_scene``, made without touching the
+        renderer (safe in a worker thread while the UI thread leaves this builder alone); keyed by paths.
+
+        Only groups whose geometry differs from the actor drawn for the same paths are made; the
+        rest are kept or restyled by ``update_scene``, which is cheap.
+        """
+        old = {b.paths: b for b in self.built}
+        fill, file_lights = self.fill_override, self.file_lights
+        made: dict[tuple, _Built] = {}
+        for group in self._groups(new_scene):
+            paths = tuple(item.path for _, item in group)
+            previous = old.get(paths)
+            if previous is not None and all(same_geometry(a, b) for a, (_, b) in zip(previous.items, group)):
+                continue
+            if cancelled is not None and cancelled():
+                raise Cancelled
+            made[paths] = self._make(group, new_scene, fill, file_lights)
+            made[paths].styled = (fill, file_lights)
+        return made
+
+    def update_scene(self, new_scene: Scene, made: dict[tuple, _Built] | None = None) -> int:
+        """Show ``new_scene``, keeping, restyling or rebuilding each actor. Returns rebuilt + restyled.
+
+        ``made``: actors :meth:`prepare_update` made for it; a group that needs a new actor uses its
+        one when it was made from these very items."""
+        made = made or {}
         old = {b.paths: b for b in self.built}
         keep: list[_Built] = []
         rebuilt = restyled = 0
@@ -169,7 +201,14 @@ class SceneBuilder:
                     restyled += how
                     continue
                 self.renderer.RemoveViewProp(previous.actor)
-            keep.append(self._add(group))
+            ready = made.get(paths)
+            if ready is not None and len(ready.items) == len(group) and all(a is b for a, (_, b) in zip(ready.items, group)):
+                self.renderer.AddViewProp(ready.actor)
+                if ready.styled != (self.fill_override, self.file_lights):
+                    self._restyle(ready)  # the view options changed while it was being made
+                keep.append(ready)
+            else:
+                keep.append(self._add(group))
             rebuilt += 1
         for gone in old.values():
             self.renderer.RemoveViewProp(gone.actor)

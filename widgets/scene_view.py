@@ -14,6 +14,15 @@ the helper the loader and the pick-index warm-up use too), so opening 100k objec
 the window: the view is empty meanwhile (``building`` is True), then the
 actors are installed and one frame rendered (``build_finished``).  Edits that
 arrive during the build are applied after it; a newer document supersedes it.
+A small file can still ask for a huge evaluation (a SubdivisionStyle clipped
+to a million triangles, references that branch): a document holding a
+SubdivisionStyle or a Reference is built in the worker too.  After a build or
+update that cost the UI thread more than :data:`HEAVY_UPDATE_S` (or ran in the
+worker), edits are evaluated in the worker as well (``updating`` is True
+meanwhile; the old scene stays drawn and pickable): the worker re-evaluates
+through the builder's SceneCache and makes the changed actors
+(SceneBuilder.prepare_update), the UI thread only swaps them in.  Every
+evaluation's findings go out in ``evaluated``.
 
 Shortcuts (active while the view has focus): Home or A fit all, F fit the
 selection, 1-7 front/back/left/right/top/bottom/iso, 0 the file's first
@@ -55,11 +64,19 @@ BACKGROUND_NODES = 2000  # a new document with more nodes than this is built in 
 BACKGROUND_VALUES = 600_000  # ...and so is one whose arrays hold more numbers (about 200k triangles)
 
 
+#: Objects whose evaluation may cost far more than their size: a subdivision may ask for the whole
+#: triangle budget (a million per object), references may expand to 200k objects.
+COSTLY_TYPES = frozenset({"SubdivisionStyle", "Reference"})
+HEAVY_UPDATE_S = 0.05  # a build or update that held the UI thread longer sends later updates to the worker
+
+
 def is_large(doc, nodes: int = BACKGROUND_NODES, values: int = BACKGROUND_VALUES) -> bool:
     """Whether building ``doc`` would stall the window noticeably; looks at no more than ``nodes`` nodes."""
     total = 0
     for count, node in enumerate(doc.nodes()):
         if count >= nodes:
+            return True
+        if node.type_name in COSTLY_TYPES:
             return True
         for value in node.fields.values():
             if isinstance(value, np.ndarray):
@@ -96,6 +113,19 @@ def _prompt_switching():
             _switching["depth"] -= 1
             if _switching["depth"] == 0:
                 sys.setswitchinterval(_switching["saved"])
+
+
+def update_job(builder: SceneBuilder, doc, change):
+    """The work of a background update: re-evaluate through ``builder.cache`` (incrementally when
+    ``change`` is given) and make the actors that changed; the renderer is not touched."""
+
+    def job(control: Control):
+        with _prompt_switching():
+            scene = builder.cache.evaluate(doc, change)
+            control.check()
+            return scene, builder.prepare_update(scene, lambda: control.cancelled)
+
+    return job
 
 
 def build_job(builder: SceneBuilder, doc):
@@ -178,6 +208,9 @@ class SceneView(QWidget):
         self._staging = None  # (scene, actor batches) still to upload after a background build
         self._changes = Change()  # what the edits since the last update touched
         self._changes_known = True  # False: an edit raced a background build, so evaluate everything
+        self.updating = False  # an edit's re-evaluation is running in a worker (the old scene stays drawn)
+        self._update: Task | None = None
+        self._heavy = False  # the last build or update was costly: evaluate the next edits in the worker
 
         self.toolbar = QToolBar("View", self)
         self.toolbar.setObjectName("sceneViewToolbar")
@@ -280,14 +313,19 @@ class SceneView(QWidget):
         if pending == "full":
             self._replace()
             return
-        if self.building and pending is not None:  # the scene is not there yet: do it after the build
+        if (self.building or self.updating) and pending is not None:  # the scene is not there yet: do it after
             if RANK[pending] > RANK[self._after_build]:
                 self._after_build = pending
             pending = None
         if pending == "update":
             change, self._changes = self._changes, Change()
-            self.builder.update(self.session.doc, change if self._changes_known else None)
+            change = change if self._changes_known else None
             self._changes_known = True
+            if self._heavy and self.background_builds and self.builder.scene is not None:
+                self._start_update(change)
+                return
+            self.builder.update(self.session.doc, change)
+            self._heavy = time.perf_counter() - t0 > HEAVY_UPDATE_S
             self._refresh_cameras()
             self._emit_evaluated()
         elif pending == "visibility":
@@ -296,6 +334,34 @@ class SceneView(QWidget):
             self.highlight.show(self.session.selection.paths)
         self.last_update_ms = (time.perf_counter() - t0) * 1000
         self._render()
+
+    def _start_update(self, change) -> None:
+        """Re-evaluate an edit in a worker (see the module docstring); the current scene stays drawn."""
+        update = Task(update_job(self.builder, self.session.doc, change), name="SceneView update")
+        update.succeeded.connect(partial(self._on_updated, update))
+        update.failed.connect(partial(self._on_updated, update))
+        self._update, self.updating, self._after_build = update, True, None
+        update.start()
+
+    def _on_updated(self, update: Task, result) -> None:
+        """The worker's updated scene (UI thread): swap in the changed actors and draw one frame."""
+        if update is not self._update:
+            return
+        self._update, self.updating = None, False
+        t0 = time.perf_counter()
+        if isinstance(result, BaseException) or result is None:
+            self.builder.update(self.session.doc, None)  # a structure edit raced it, or a defect: evaluate it all here
+        else:
+            scene, made = result
+            self.builder.update_scene(scene, made)
+        self._refresh_cameras()
+        self.highlight.show(self.session.selection.paths)
+        self.last_update_ms = (time.perf_counter() - t0) * 1000
+        self._emit_evaluated()
+        self._render()
+        after, self._after_build = self._after_build, None
+        if after is not None:
+            self._request(after)
 
     def _on_replaced(self) -> None:
         self._abandon_build()  # its document is gone: its result must never be shown
@@ -327,9 +393,11 @@ class SceneView(QWidget):
         if build is not self._build:
             return
         self._build = None
+        self._heavy = True  # a document big or costly enough to build in the worker: its edits go there too
         if result is None or isinstance(result, BaseException):
             self.building = False
             self._rebuild()  # the document changed under the worker (or evaluation failed): build it here
+            self._heavy = True
             self._build_done()
             return
         t0 = time.perf_counter()
@@ -393,6 +461,11 @@ class SceneView(QWidget):
         """Block until a running background build is installed (tests, render_now); False on timeout."""
         while self._staging is not None:  # installed, still uploading: finish now
             self._upload_next()
+        update = self._update
+        if update is not None:
+            if not update.wait(None if timeout is None else int(timeout * 1000)):
+                return False
+            update.deliver()
         build = self._build
         if build is None:
             return True
@@ -408,6 +481,9 @@ class SceneView(QWidget):
         if self._staging is not None:  # installed but still uploading: the next document replaces it
             self._staging = None
             self.building = False
+        if self._update is not None:  # an edit's update of the old document: never shown
+            self._update.cancel()
+            self._update, self.updating = None, False
         build = self._build
         if build is None:
             return
@@ -415,7 +491,9 @@ class SceneView(QWidget):
         self._build, self.building = None, False
 
     def _rebuild(self) -> None:
+        t0 = time.perf_counter()
         self._show_scene(self.builder.build(self.session.doc))
+        self._heavy = time.perf_counter() - t0 > HEAVY_UPDATE_S
         self._emit_evaluated()
 
     @property
@@ -564,11 +642,13 @@ class SceneView(QWidget):
 
     # -- rendering for tests and benches ---------------------------------------------------
     def render_now(self) -> None:
-        """Finish any pending scene work (waiting for a background build) and render synchronously."""
-        if self.building:
+        """Finish any pending scene work (waiting for a background build or update) and render synchronously."""
+        if self.building or self.updating:
             self.wait_build()
         if self._pending is not None or self._timer.isActive():
             self._flush()
+            if self.updating:  # the edit went to the worker: its delivery draws the frame
+                self.wait_build()
         else:
             self._render()
 
