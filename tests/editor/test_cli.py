@@ -228,3 +228,128 @@ def test_version_option_prints_the_installed_version():
 
     result = run("--version")
     assert (result.returncode, result.stdout.strip()) == (0, f"3dmf {version('threedmf-studio')}")
+
+
+# -- evaluation problems are findings, never a traceback (issue 13, point 4) ---------------------------------
+
+HEADER = "3DMetafile ( 1 6 Normal toc> )\n"
+#: The Why list's set list (4294967295 objects, Exclude none) attached to a Triangle, with four attribute sets:
+#: one more than the Triangle has vertices, which evaluation reports. It once took 23 s and 3.7 GB.
+SET_LIST = (HEADER + "Container ( Triangle ( 0 0 0 1 0 0 0 1 0 )\nContainer ( VertexAttributeSetList ( 4294967295 Exclude 0 )\n"
+            + "".join(f"Container ( AttributeSet ( ) DiffuseColor ( {c} ) ) " for c in ("1 0 0", "0 1 0", "0 0 1", "1 1 0"))
+            + ") )\n")
+#: The Why list's Torus subdivided 4096 x 4096 (98 bytes once; 20 s and 4.5 GB), clipped to the per-object budget.
+SUBDIVIDED = HEADER + "SubdivisionStyle ( Constant 4096 4096 )\nTorus ( )\n"
+REPROS = {"set_list": (SET_LIST, "names vertices up to 3 but the object has 3", "0"),
+          "subdivision": (SUBDIVIDED, "clipped to 724 x 724", "1")}
+#: The repros once took 20 s and more; now the evaluation is a fraction of a second and the rest is starting
+#: Python and VTK (about 1.2 s for a one-triangle render on the 2-core CI machine), measured per command.
+REPRO_SECONDS = 6.0
+
+
+@pytest.fixture(params=sorted(REPROS))
+def repro(request, tmp_path: Path) -> tuple[Path, str, str]:
+    text, message, path = REPROS[request.param]
+    file = tmp_path / f"{request.param}.3dmf"
+    file.write_text(text)
+    return file, message, path
+
+
+def timed_run(*args) -> tuple[subprocess.CompletedProcess, float]:
+    import time
+
+    t0 = time.perf_counter()
+    result = run(*args)
+    return result, time.perf_counter() - t0
+
+
+def evaluation_lines(stderr: str, path: Path, message: str, object_path: str) -> list[str]:
+    return [line for line in stderr.splitlines()
+            if line.startswith(f"3dmf: {path}: warning: ") and message in line and line.endswith(f" [{object_path}]")]
+
+
+def test_info_reports_evaluation_findings_on_stderr_and_exits_0(repro):
+    path, message, object_path = repro
+    result, seconds = timed_run("info", path)
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr and seconds < REPRO_SECONDS
+    assert len(evaluation_lines(result.stderr, path, message, object_path)) == 1, result.stderr
+    assert "1 evaluation finding(s) (on stderr)" in result.stdout and "bounds:" in result.stdout
+
+
+def test_render_reports_evaluation_findings_and_writes_the_image(repro, tmp_path: Path):
+    pytest.importorskip("vtk")
+    pytest.importorskip("pyvista")
+    path, message, object_path = repro
+    png = tmp_path / "out.png"
+    result, seconds = timed_run("render", path, "-o", png, "--size", "64x48")
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr and seconds < REPRO_SECONDS
+    assert len(evaluation_lines(result.stderr, path, message, object_path)) == 1, result.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_pick_reports_evaluation_findings_and_still_picks(repro):
+    pytest.importorskip("vtk")
+    pytest.importorskip("pyvista")
+    path, message, object_path = repro
+    result, seconds = timed_run("pick", path, "--at", "32,24", "--size", "64x48", "--view", "front")
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr and seconds < REPRO_SECONDS
+    assert len(evaluation_lines(result.stderr, path, message, object_path)) == 1, result.stderr
+    assert result.stdout.split("\t")[0] == object_path, "the clipped object is still drawn and picked"
+
+
+def test_a_clean_file_prints_no_evaluation_lines():
+    result = run("info", SAMPLE)
+    assert "0 evaluation finding(s)" in result.stdout and result.stderr == ""
+
+
+def _failing_evaluation(monkeypatch):
+    import threedmf.model.scene as scene_module
+
+    def boom(doc):
+        raise MemoryError("no room for 4294967295 colours\nsecond line")
+
+    monkeypatch.setattr(scene_module, "evaluate", boom)
+
+
+@pytest.mark.parametrize("command", ["info", "render", "pick"])
+def test_an_exception_in_evaluation_is_one_line_and_exit_1(command, monkeypatch, tmp_path: Path, capsys):
+    from threedmf.editor import cli
+
+    _failing_evaluation(monkeypatch)
+    path = tmp_path / "box.3dmf"
+    path.write_text(HEADER + "Box ( )\n")
+    extra = {"info": [], "render": ["-o", str(tmp_path / "out.png"), "--size", "64x48"],
+             "pick": ["--at", "1,1", "--size", "64x48"]}[command]
+    code = cli.main([command, str(path), *extra])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert err.splitlines() == [f"3dmf: {path}: error: the scene could not be evaluated "
+                                "(MemoryError: no room for 4294967295 colours)"], err
+    assert not (tmp_path / "out.png").exists()
+
+
+def test_info_still_reports_the_file_when_evaluation_fails(monkeypatch, tmp_path: Path, capsys):
+    from threedmf.editor import cli
+
+    _failing_evaluation(monkeypatch)
+    path = tmp_path / "box.3dmf"
+    path.write_text(HEADER + "Box ( )\n")
+    assert cli.main(["info", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert "types:" in out and "scene:     not evaluated (on stderr)" in out
+    assert "bounds:" in out and "object coordinates" in out, "the stored bounds stand in for the drawn ones"
+
+
+def test_evaluation_findings_past_the_listing_limit_are_counted(tmp_path: Path, capsys):
+    from threedmf.editor import cli
+
+    path = tmp_path / "many.3dmf"  # every set list names a vertex 7 its Triangle lacks: one finding each
+    path.write_text(HEADER + "".join("Container ( Triangle ( 0 0 0 1 0 0 0 1 0 ) Container ( VertexAttributeSetList ( 3 Include 1 7 )"
+                              " Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) ) ) )\n" for _ in range(cli.MAX_EVALUATION_LINES + 5)))
+    assert cli.main(["info", str(path)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == cli.MAX_EVALUATION_LINES + 1, err[-3:]
+    assert err[-1] == f"3dmf: {path}: ... and 5 more evaluation finding(s)"
