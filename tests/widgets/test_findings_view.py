@@ -30,7 +30,7 @@ def test_shows_the_reader_findings_of_a_corpus_file(qtbot, corpus_dir):
     qtbot.addWidget(view)
     assert view.objectName() == "findings"
     model = view.table.model()
-    assert [model.headerData(i, Qt.Orientation.Horizontal) for i in range(4)] == list(COLUMNS)
+    assert [model.headerData(i, Qt.Orientation.Horizontal) for i in range(len(COLUMNS))] == list(COLUMNS)
     assert model.rowCount() == len(doc.findings) == 2
     assert cell(view, 0, 0) == "warning" and "invalid topology" in cell(view, 0, 1)
     assert cell(view, 0, 2) == str(doc.findings[0].location) and ":" in cell(view, 0, 2)  # line:column
