@@ -47,7 +47,7 @@ class Identity:
             return None
         try:
             pid = int(data["pid"])
-        except (KeyError, TypeError, ValueError):
+        except (KeyError, TypeError, ValueError, OverflowError):
             return None
         start = data.get("start_time")
         boot = data.get("boot_id")
@@ -104,7 +104,7 @@ def pid_exists(pid: int) -> bool:
         return False
     except PermissionError:  # exists, owned by someone else
         return True
-    except OSError:
+    except (OSError, OverflowError):  # OverflowError: a damaged record's pid no process can have
         return False
     return True
 

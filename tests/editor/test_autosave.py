@@ -128,3 +128,107 @@ def test_declining_the_restore_discards_the_files(qtbot, tmp_path):
     Host.autosave.folder = folder
     assert offer_recovery(Host(), ask=lambda entries: False) == 0
     assert list(folder.iterdir()) == []
+
+
+def crashed_recovery(tmp_path, folder, **owner) -> Autosave:
+    """A recovery file as a crashed editor left it, its sidecar's owner fields replaced by ``owner``."""
+    saver = Autosave(modified_session(tmp_path), folder, interval_ms=10_000_000)
+    assert saver.write_now()
+    saver.stop()
+    info = json.loads(saver.sidecar_path.read_text())
+    info.update(owner)
+    saver.sidecar_path.write_text(json.dumps(info))
+    return saver
+
+
+def test_the_sidecar_records_pid_start_time_boot_id_and_host(qtbot, tmp_path):
+    from threedmf.editor import process_identity
+
+    saver = crashed_recovery(tmp_path, tmp_path / "recovery")
+    info = json.loads(saver.sidecar_path.read_text())
+    me = process_identity.current()
+    assert (info["pid"], info["start_time"], info["boot_id"], info["host"]) == (me.pid, me.start_time, me.boot_id,
+                                                                                 me.host)
+
+
+needs_proc = pytest.mark.skipif(not os.path.exists(f"/proc/{os.getpid()}/stat"), reason="no /proc: no start times")
+
+
+@needs_proc
+def test_recovery_is_offered_when_the_pid_now_belongs_to_another_process(qtbot, tmp_path):
+    from threedmf.editor import process_identity
+
+    folder = tmp_path / "recovery"
+    me = process_identity.current()
+    # our own pid, but a different start time: the crashed editor had this pid before us (pid reuse)
+    reused = crashed_recovery(tmp_path, folder, start_time=me.start_time + 1)
+    assert [e.data for e in pending(folder)] == [reused.data_path]
+    reused.discard()
+    # pid 1 is alive, but it is init, not an editor started at that time
+    crashed_recovery(tmp_path, folder, pid=1, start_time=(process_identity.start_time(1) or 0) + 99)
+    assert len(pending(folder)) == 1
+    for entry in pending(folder):
+        entry.discard()
+    # written before a reboot: same pid and start time mean nothing under another boot id
+    crashed_recovery(tmp_path, folder, boot_id="00000000-0000-0000-0000-000000000000")
+    assert len(pending(folder)) == 1
+    for entry in pending(folder):
+        entry.discard()
+    # pid, start time and boot id all match a running process: a live editor's files, not offered
+    live = crashed_recovery(tmp_path, folder)
+    assert pending(folder) == [] and live.data_path.exists()
+
+
+def test_an_old_sidecar_with_a_pid_only_is_still_judged(qtbot, tmp_path):
+    folder = tmp_path / "recovery"
+    saver = crashed_recovery(tmp_path, folder)
+    info = json.loads(saver.sidecar_path.read_text())
+    for key in ("start_time", "boot_id", "host"):
+        del info[key]
+    saver.sidecar_path.write_text(json.dumps(info))
+    assert pending(folder) == []  # our pid: running
+    info["pid"] = 2 ** 22 + 12345
+    saver.sidecar_path.write_text(json.dumps(info))
+    assert len(pending(folder)) == 1
+
+
+def test_an_unreadable_recovery_file_is_offered_once_then_moved_aside(qtbot, tmp_path):
+    from threedmf.editor.app import offer_recovery
+
+    folder = tmp_path / "recovery"
+    saver = crashed_recovery(tmp_path, folder, pid=2 ** 22 + 12345)
+    saver.data_path.write_bytes(b"damaged beyond reading")
+    window = main_window(tmp_path, autosave_dir=folder)
+    window.file_ops.ask_save = lambda name: "discard"  # never a modal question, whatever happens
+    try:
+        offered = []
+        assert offer_recovery(window, ask=lambda entries: offered.append(entries) or True) == 0
+        assert len(offered) == 1 and len(offered[0]) == 1
+        message = window.statusBar().currentMessage()
+        [moved] = (folder / "broken").glob("recovery-*.unreadable-*.3dmf")
+        [moved_sidecar] = (folder / "broken").glob("recovery-*.unreadable-*.json")
+        assert str(moved) in message and "could not be read" in message
+        assert moved.read_bytes().endswith(b"damaged beyond reading") and moved_sidecar.exists()
+        assert not saver.data_path.exists() and not saver.sidecar_path.exists()
+        assert window.session.doc.path is None, "the window keeps what it had"
+        # the next start does not offer it again
+        assert pending(folder) == []
+        assert offer_recovery(window, ask=lambda entries: pytest.fail("offered again")) == 0
+    finally:
+        window.close()
+        window.deleteLater()
+
+
+def test_a_damaged_sidecar_is_offered_as_untitled_and_an_orphan_sidecar_is_removed(qtbot, tmp_path):
+    folder = tmp_path / "recovery"
+    saver = crashed_recovery(tmp_path, folder)
+    saver.sidecar_path.write_text("{ cut sh")  # sidecars are replaced atomically: no running editor wrote this
+    [entry] = pending(folder)
+    assert entry.original is None and entry.load() == saver.session.doc
+    entry.discard()
+    orphan = crashed_recovery(tmp_path, folder, pid=2 ** 22 + 12345)
+    orphan.data_path.unlink()  # the editor ended between deleting its two files
+    assert pending(folder) == [] and not orphan.sidecar_path.exists()
+    live = crashed_recovery(tmp_path, folder)  # but a live editor's sidecar is left alone
+    live.data_path.unlink()
+    assert pending(folder) == [] and live.sidecar_path.exists()
