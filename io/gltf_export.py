@@ -88,7 +88,7 @@ class _Collector(Hooks):
         self.report = report
         self.uses: list[_Use] = []
         self._matrix: dict[int, np.ndarray] = {}
-        self.highlight_seen = False
+        self.hot_angle: dict[int, float] = {}  # id(spot LightItem) -> its hotAngle (LightItem keeps only the outer)
 
     def enter(self, node, path, state) -> bool:
         if isinstance(node, Ref):
@@ -108,6 +108,11 @@ class _Collector(Hooks):
         return True
 
     def drawn(self, item, node, path) -> None:
+        if isinstance(item, LightItem) and node.type.name == "SpotLight":
+            try:
+                self.hot_angle[id(item)] = float(node.fields.get("hotAngle", 0.0))
+            except (TypeError, ValueError):
+                pass
         if not isinstance(item, DrawItem):
             return
         last = self.uses[-1] if self.uses else None
@@ -156,14 +161,16 @@ def crease_normals(points: np.ndarray, cells: np.ndarray, angle: float = CREASE_
     norm = np.linalg.norm(acc, axis=1, keepdims=True)
     corner_normal = np.empty((len(vert), 3))
     corner_normal[order] = acc / np.where(norm == 0, 1.0, norm)
-    bad = np.linalg.norm(corner_normal, axis=1) < 0.5  # degenerate faces: borrow a smooth vertex normal
+    bad = np.linalg.norm(corner_normal, axis=1) < 0.5
     if bad.any():
-        smooth = np.zeros((len(p), 3))
+        # degenerate faces (a sphere's poles): borrow the smooth normal of every face at the same place,
+        # points compared by position since tessellators repeat pole and seam points
+        _, place = np.unique(p, axis=0, return_inverse=True)
+        place = place.reshape(-1)
+        smooth = np.zeros((int(place.max()) + 1, 3))
         for k in range(3):
-            smooth[:, k] = np.bincount(vert, weights=np.repeat(face[:, k], 3), minlength=len(p))
-        sn = np.linalg.norm(smooth, axis=1, keepdims=True)
-        smooth = np.where(sn > 0, smooth / np.where(sn == 0, 1.0, sn), np.array([0.0, 0.0, 1.0]))
-        corner_normal[bad] = smooth[vert[bad]]
+            smooth[:, k] = np.bincount(place[vert], weights=np.repeat(face[:, k], 3), minlength=len(smooth))
+        corner_normal[bad] = _unit_normals(smooth)[place[vert[bad]]]
     key = np.column_stack([vert.astype(np.float64), np.round(corner_normal, 6)])
     uniq, inverse = np.unique(key, axis=0, return_inverse=True)
     source = uniq[:, 0].astype(np.int64)
@@ -584,7 +591,7 @@ def _same_local(a: _Use, b: _Use) -> bool:
 
 def export_gltf(doc, name: str, binary: bool = True) -> ExportResult:
     """The document as glTF 2.0: ``{name}.glb`` (everything embedded) or ``{name}.gltf`` + ``.bin`` + PNGs."""
-    report = LossReport(output=f"{name}.{'glb' if binary else 'gltf'}")
+    report = LossReport(input=str(getattr(doc, "path", None) or ""), output=f"{name}.{'glb' if binary else 'gltf'}")
     collector = _Collector(report)
     scene = walk(doc, collector)
     w = _Writer(name, binary, report)
@@ -638,7 +645,7 @@ def export_gltf(doc, name: str, binary: bool = True) -> ExportResult:
         if index is not None:
             roots.append(index)
     for light in scene.lights:
-        index = _light(w, light, report)
+        index = _light(w, light, report, collector.hot_angle.get(id(light), 0.0))
         if index is not None:
             roots.append(index)
     gl.scenes = [g.Scene(name=name, nodes=roots or None)]
@@ -710,7 +717,7 @@ def _camera(w: _Writer, cam: CameraItem, report: LossReport) -> int | None:
     return len(w.gltf.nodes) - 1
 
 
-def _light(w: _Writer, light: LightItem, report: LossReport) -> int | None:
+def _light(w: _Writer, light: LightItem, report: LossReport, hot_angle: float = 0.0) -> int | None:
     path = format_path(light.path)
     if light.kind == "ambient":
         report.add("light-dropped", path, "AmbientLight has no glTF form")
@@ -726,7 +733,8 @@ def _light(w: _Writer, light: LightItem, report: LossReport) -> int | None:
     if light.kind == "spot":
         outer = float(light.outer_angle) if math.isfinite(float(light.outer_angle)) else math.pi / 4
         outer = min(max(outer, 1e-4), math.pi / 2)
-        spec["spot"] = {"innerConeAngle": 0.0, "outerConeAngle": outer}
+        inner = hot_angle if math.isfinite(hot_angle) and 0.0 <= hot_angle < outer else 0.0
+        spec["spot"] = {"innerConeAngle": inner, "outerConeAngle": outer}
         if light.falloff:
             report.add("light-approximated", path, "spot light fall-off curve replaced by glTF's smooth fall-off")
     if light.kind in ("point", "spot") and tuple(light.attenuation) != (0.0, 0.0, 1.0):
