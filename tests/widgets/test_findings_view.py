@@ -66,3 +66,41 @@ def test_a_new_document_replaces_the_rows(qtbot, corpus_dir):
     qtbot.addWidget(view)
     session.set_document(Document())
     assert view.table.model().rowCount() == 0
+
+
+def test_evaluation_findings_are_listed_with_their_source_and_replaced_by_the_next_evaluation(qtbot, corpus_dir):
+    from threedmf.model.findings import Finding
+
+    doc = read(corpus_dir / WARNED)
+    session = Session(doc)
+    view = FindingsView(session)
+    qtbot.addWidget(view)
+    source = COLUMNS.index("Source")
+    clipped = Finding("warning", "Torus: subdivision 4096 x 4096 clipped to 724 x 724", "0")
+    note = Finding("info", "NURBPatch: is not drawn yet", "0")
+    view.show_evaluation([note, clipped])
+    model = view.table.model()
+    assert model.rowCount() == len(doc.findings) + 2
+    assert [cell(view, r, source) for r in range(model.rowCount())] == ["reading", "reading", "evaluation", "evaluation"]
+    assert cell(view, 2, 1) == clipped.message, "sorted by severity: the warning before the note"
+    assert "3 warning(s), 1 note(s)" in view.summary.text()
+    view.show_evaluation([clipped])
+    assert model.rowCount() == len(doc.findings) + 1 and view.evaluation_findings == [clipped]
+    assert view.select_row(2) and session.selection.paths == (("0",),), "clicking selects the evaluated object"
+    session.set_document(Document())
+    assert model.rowCount() == 0 and view.evaluation_findings == [], "a new document waits for its own evaluation"
+
+
+def test_validation_keeps_the_evaluation_rows(qtbot):
+    from threedmf.model.findings import Finding
+
+    session = Session(Document(roots=[new("Box")]))
+    view = FindingsView(session)
+    qtbot.addWidget(view)
+    clipped = Finding("warning", "Box: something evaluation saw", "0")
+    view.show_evaluation([clipped])
+    session.push(SetField(("0",), "majorAxis", (0.0, 0.0, 0.0)))
+    view.validate()
+    sources = {cell(view, r, 1): cell(view, r, COLUMNS.index("Source")) for r in range(view.table.model().rowCount())}
+    assert sources[clipped.message] == "evaluation"
+    assert any(s == "validation" and "degenerate" in m for m, s in sources.items())
