@@ -22,6 +22,9 @@ FILE_MENU = [
     ("save_as", "Save &As…", SK.SaveAs, "file_ops.save_as_dialog"),
     ("revert", "Re&vert to Saved", None, "file_ops.revert"),
     None,
+    ("import", "&Import…", "Ctrl+Shift+I", "interop.import_dialog"),
+    ("export", "&Export…", "Ctrl+Shift+E", "interop.export_dialog"),
+    None,
     ("close", "&Close", SK.Close, "close"),
     ("quit", "&Quit", SK.Quit, "quit"),
 ]

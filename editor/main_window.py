@@ -32,6 +32,7 @@ from .console import Console
 from .edit_actions import EditActions
 from .file_ops import FileOps
 from .info_bar import InfoArea
+from .interop_actions import InteropActions
 from .loader import Loader, LoadProgress
 from .session import Session
 from .settings import Settings
@@ -52,6 +53,7 @@ class MainWindow(QMainWindow):
         self.autosave = Autosave(self.session, autosave_dir, autosave_ms or self.settings.autosave_ms, self)
         self.file_ops = FileOps(self, self.session, self.settings, self.loader, self.autosave)
         self.edit = EditActions(self.session, self, clipboard)
+        self.interop = InteropActions(self, self.session)  # File > Import… / Export…
 
         self.scene_view = SceneView(self.session)
         self.setCentralWidget(self.scene_view)
@@ -92,6 +94,7 @@ class MainWindow(QMainWindow):
         # bound methods, not lambdas: Qt drops the connections when the window goes
         self.session.refused.connect(self.show_status)
         self.file_ops.message.connect(self.show_status)
+        self.interop.message.connect(self.show_status)
         self.autosave.failed.connect(self.show_status)
         self.scene_view.build_started.connect(partial(self.statusBar().showMessage, "Building view…"))
         self.scene_view.build_finished.connect(self.statusBar().clearMessage)
