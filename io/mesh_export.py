@@ -96,8 +96,14 @@ def _name_element(node: Node) -> str | None:
     for child in node.children:
         if child.type is not None and child.type.name == "Apple Computer, Inc.:NameElement":
             for s in child.children:
-                if s.type is not None and s.type.name == "CString" and isinstance(s.fields.get("string"), str):
-                    return s.fields["string"]
+                value = s.fields.get("string") if s.type is not None and s.type.name == "CString" else None
+                if isinstance(value, (bytes, bytearray)):
+                    try:
+                        return bytes(value).decode("utf-8")
+                    except UnicodeDecodeError:
+                        return bytes(value).decode("mac_roman")
+                if isinstance(value, str):
+                    return value
     return None
 
 

@@ -1,0 +1,180 @@
+"""Building legal 3DMF objects from imported meshes: TriMesh + AttributeArrays, AttributeSets, groups, names.
+
+Every importer (glTF, OBJ, PLY, STL) describes what it read with :class:`Material` and plain numpy
+arrays and lets this module make the nodes, so the structure rules are applied in one place and checked
+with the editing rule book (:func:`threedmf.model.rules.refusal_in`) as the nodes are made: an importer
+cannot produce an object that the editor would refuse to put there.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.catalogue_data import ATTRIBUTE_ARRAY_TYPES
+from ..model.document import Document
+from ..model.findings import Finding
+from ..model.node import Node, new
+from ..model.paths import format_path
+from ..model.rules import refusal_in
+from ..model.scene.pixels import encode_image
+from ..model.validate import validate
+from .interop import InteropError, LossReport
+
+#: attribute name -> AttributeArray attributeType number (from the catalogue's one table)
+ARRAY_TYPE = {name: code for code, (name, _) in ATTRIBUTE_ARRAY_TYPES.items()}
+VERTEX_POSITION = 2  # positionOfArray of per-point arrays
+NAME_ELEMENT = "Apple Computer, Inc.:NameElement"
+
+#: Largest mesh an import makes (points or triangles): beyond it the file is refused before allocating.
+MAX_ELEMENTS = 50_000_000
+
+
+@dataclass
+class Material:
+    """What an imported material says, in 3DMF terms (None: the format does not say)."""
+
+    diffuse: tuple[float, float, float] | None = None
+    specular: tuple[float, float, float] | None = None
+    specular_control: float | None = None
+    emissive: tuple[float, float, float] | None = None
+    opacity: float | None = None
+    texture: np.ndarray | None = None  # (h, w, 3 or 4) uint8, top row first
+    wrap: tuple[int, int] = (0, 0)  # Shader boundaries: Wrap 0, Clamp 1, Mirror 2
+    uv_transform: np.ndarray | None = None  # 3x3 ShaderUVTransform (row vectors, 3DMF uv space)
+
+    def is_empty(self) -> bool:
+        return all(v is None for v in (self.diffuse, self.specular, self.specular_control, self.emissive,
+                                       self.opacity, self.texture))
+
+
+def check_count(n: int, what: str, limit: int = MAX_ELEMENTS) -> int:
+    """``n`` when it is a sane element count; a one-line InteropError otherwise (before any allocation)."""
+    if not isinstance(n, (int, np.integer)) or n < 0 or n > limit:
+        raise InteropError(f"{what} count {n} is out of range (0..{limit:,})")
+    return int(n)
+
+
+def _legal(owner: Node | None, slot: str, node: Node) -> Node:
+    why = refusal_in(owner, slot, node)
+    if why is not None:  # a bug in an importer, never the input's fault
+        raise AssertionError(f"importer built an illegal structure: {why}")
+    return node
+
+
+def add_child(owner: Node, child: Node) -> None:
+    owner.children.append(_legal(owner, "children", child))
+
+
+def add_member(group: Node, member: Node) -> None:
+    assert group.members is not None
+    group.members.append(_legal(group, "members", member))
+
+
+def name_element(name: str) -> Node:
+    """A NameElement with its CString child, as the catalogue declares it."""
+    element = new(NAME_ELEMENT)
+    add_child(element, new("CString", string=str(name).encode("utf-8")))  # 3DMF strings are bytes
+    return element
+
+
+def _rgb(v) -> tuple[float, float, float]:
+    a = np.clip(np.asarray(v, np.float64).reshape(-1)[:3], 0.0, 1.0)
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+def attribute_set(mat: Material | None) -> Node | None:
+    """An AttributeSet with DiffuseColor, SpecularColor, SpecularControl, TransparencyColor, EmissiveColor
+    and a TextureShader (Shader boundaries + PixmapTexture), or None for an empty material."""
+    if mat is None or mat.is_empty():
+        return None
+    aset = new("AttributeSet")
+    if mat.diffuse is not None:
+        add_child(aset, new("DiffuseColor", diffuseColor=_rgb(mat.diffuse)))
+    if mat.specular is not None:
+        add_child(aset, new("SpecularColor", specularColor=_rgb(mat.specular)))
+    if mat.specular_control is not None and np.isfinite(mat.specular_control):
+        add_child(aset, new("SpecularControl", specularControl=float(mat.specular_control)))
+    if mat.opacity is not None and np.isfinite(mat.opacity) and mat.opacity < 1.0:
+        a = float(np.clip(mat.opacity, 0.0, 1.0))
+        add_child(aset, new("TransparencyColor", transparency=(a, a, a)))
+    if mat.emissive is not None and any(_rgb(mat.emissive)):
+        add_child(aset, new("Quesa:EmissiveColor", emissiveColor=_rgb(mat.emissive)))
+    if mat.texture is not None:
+        add_child(aset, texture_shader(mat.texture, mat.wrap, mat.uv_transform))
+    return aset
+
+
+def texture_shader(rgba: np.ndarray, wrap: tuple[int, int] = (0, 0), uv_transform: np.ndarray | None = None) -> Node:
+    """TextureShader ( Shader (boundaries) [ShaderUVTransform] PixmapTexture (ARGB32, or RGB32 when opaque) )."""
+    shader = new("TextureShader")
+    add_child(shader, new("Shader", uBoundary=int(wrap[0]), vBoundary=int(wrap[1])))
+    if uv_transform is not None and not np.allclose(uv_transform, np.eye(3)):
+        add_child(shader, new("ShaderUVTransform", matrix=tuple(float(v) for v in np.asarray(uv_transform).reshape(9))))
+    add_child(shader, new("PixmapTexture", **encode_image(rgba)))
+    return shader
+
+
+def trimesh(points: np.ndarray, triangles: np.ndarray, *, normals: np.ndarray | None = None,
+            uvs: np.ndarray | None = None, colors: np.ndarray | None = None, material: Material | None = None,
+            name: str | None = None) -> Node:
+    """A TriMesh with per-point AttributeArrays (SurfaceUV, Normal, DiffuseColor), its AttributeSet and name.
+
+    ``uvs`` are already in 3DMF's convention (v = 0 at the image's bottom row).  Index and shape errors
+    are the input's fault and come back as InteropError.
+    """
+    pts = np.ascontiguousarray(np.asarray(points, np.float32).reshape(-1, 3))
+    tris = np.asarray(triangles)
+    if tris.size % 3:
+        raise InteropError(f"{tris.size} triangle indices are not a multiple of 3")
+    tris = tris.reshape(-1, 3)
+    if len(tris) and (int(tris.min()) < 0 or int(tris.max()) >= len(pts)):
+        raise InteropError(f"a triangle names vertex {int(tris.max()) if int(tris.max()) >= len(pts) else int(tris.min())}, "
+                           f"but the mesh has {len(pts)} vertices")
+    arrays: list[Node] = []
+    for attr, values, width in (("SurfaceUV", uvs, 2), ("Normal", normals, 3), ("DiffuseColor", colors, 3)):
+        if values is None:
+            continue
+        v = np.asarray(values, np.float32)
+        if v.ndim != 2 or v.shape[0] != len(pts) or v.shape[1] < width:
+            raise InteropError(f"{attr} values have shape {v.shape}, expected ({len(pts)}, {width})")
+        v = np.ascontiguousarray(v[:, :width])
+        if attr == "DiffuseColor":
+            v = np.clip(v, 0.0, 1.0)
+        arrays.append(new("AttributeArray", attributeType=ARRAY_TYPE[attr], reserved=0, positionOfArray=VERTEX_POSITION,
+                          positionInArray=len(arrays), useArrayFlag=0, values=v))
+    node = new("TriMesh", triangles=np.ascontiguousarray(tris.astype(np.uint32)), points=pts,
+               numVertexAttributeTypes=len(arrays))
+    for a in arrays:
+        add_child(node, a)
+    aset = attribute_set(material)
+    if aset is not None:
+        add_child(node, aset)
+    if name:
+        add_child(node, name_element(name))
+    return node
+
+
+def group(members: list[Node], name: str | None = None) -> Node:
+    """A DisplayGroup holding ``members`` (transforms first, then geometry and subgroups), with its name."""
+    g = new("DisplayGroup")
+    if name:
+        add_child(g, name_element(name))
+    for m in members:
+        add_member(g, m)
+    return g
+
+
+def document(roots: list[Node], report: LossReport, source: str) -> Document:
+    """The finished Document: top-level objects checked against the rules, validated, counted."""
+    doc = Document(path=None)
+    for r in roots:
+        doc.roots.append(_legal(None, "roots", r))
+    for path, _node, severity, message in validate(doc, deep=True):
+        doc.findings.append(Finding(severity, message, format_path(path)))
+    meshes = [n for n in doc.nodes() if n.type is not None and n.type.name == "TriMesh"]
+    report.input = source
+    report.counts["objects"] = len(meshes)
+    report.counts["triangles"] = int(sum(int(n.fields["numTriangles"]) for n in meshes))
+    report.counts["textures"] = sum(1 for n in doc.nodes() if n.type is not None and n.type.name == "PixmapTexture")
+    return doc
