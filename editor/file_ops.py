@@ -75,6 +75,7 @@ class FileOps(QObject):
     opened = Signal(str)  # a document was opened (its path), or "" for New
     saved = Signal(str)  # path written
     message = Signal(str)  # for the status bar
+    reload_failed = Signal(str, str)  # path, why: a quiet reload (see open_path) could not read the file
     also_open = Signal(str)  # "NAME is also open in another 3DMF Studio window (pid N)", at open / save as
 
     def __init__(self, window: QWidget, session, settings, loader, autosave=None,
@@ -95,6 +96,7 @@ class FileOps(QObject):
         # The file the current document was read from or last saved to, as it was on disk then (None: no such file).
         self._on_disk: tuple[str, DiskStamp] | None = None
         self._opening: tuple[str, DiskStamp | None] | None = None  # stamp taken before the loader read the file
+        self._quiet: str | None = None  # the path of a reload whose failure is not an error box
         self.watcher = DiskWatcher(lambda: self._on_disk, self)
         if records_folder is None:
             from .autosave import default_folder
@@ -147,10 +149,14 @@ class FileOps(QObject):
         if path:
             self.open_path(path)
 
-    def open_path(self, path: str | os.PathLike, ask: bool = True) -> bool:
-        """Start reading ``path`` in the background (after the save question); False when the user cancelled."""
+    def open_path(self, path: str | os.PathLike, ask: bool = True, quiet: bool = False) -> bool:
+        """Start reading ``path`` in the background (after the save question); False when the user cancelled.
+
+        ``quiet``: a reload the user did not ask for (the file changed on disk): a failure (another program still
+        writing it, say) is reported by ``reload_failed`` instead of an error box, and the document stays."""
         if ask and not self.maybe_save():
             return False
+        self._quiet = str(path) if quiet else None
         self.message.emit(f"Opening {path}…")
         self._index_at_open = self.session.undo_stack.index()
         self._opening = (str(path), disk_stamp(path))  # before reading: a change while it loads is noticed too
@@ -166,6 +172,7 @@ class FileOps(QObject):
         return self.open_path(path, ask=False)
 
     def _loaded(self, doc: Document) -> None:
+        self._quiet = None
         if self.session.undo_stack.index() != self._index_at_open and not self.maybe_save():
             self.message.emit(f"Did not open {doc.path}: the edits made while it was loading were kept")
             return  # edited while the file was loading, and the user keeps those edits
@@ -182,6 +189,11 @@ class FileOps(QObject):
             self._claim(doc.path)
 
     def _failed(self, path: str, message: str) -> None:
+        if self._quiet == path:
+            self._quiet = None
+            self.message.emit(f"Could not reload {path}: {message}")
+            self.reload_failed.emit(path, message)
+            return
         self.message.emit(f"Could not open {path}")
         self.show_error("Cannot open file", f"{path} could not be read:\n\n{message}")
 

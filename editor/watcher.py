@@ -253,9 +253,10 @@ class DiskPrompt(QObject):
         watcher = file_ops.watcher
         watcher.changed.connect(self._changed)
         watcher.deleted.connect(self._deleted)
-        file_ops.opened.connect(self._settled)
+        file_ops.opened.connect(self._opened)
         file_ops.saved.connect(self._settled)
         file_ops.also_open.connect(self._also_open)
+        file_ops.reload_failed.connect(self._reload_failed)
 
     @property
     def session(self):
@@ -274,7 +275,7 @@ class DiskPrompt(QObject):
         self.area.close_bar("deletedOnDisk")
         if not self.session.modified:
             self._status(f"{self._name()} changed on disk and was reloaded (you had no unsaved changes)")
-            self.reload()
+            self.reload(quiet=True)
             return
         self.area.show_bar("changedOnDisk", f"{self._name()} changed on disk. You have unsaved changes.", [
             ("reloadButton", "Reload", self.reload),
@@ -295,6 +296,17 @@ class DiskPrompt(QObject):
         self.area.show_bar("alsoOpen", text)
         self._status(text)
 
+    def _reload_failed(self, path: str, message: str) -> None:
+        """An automatic reload found the file unreadable (perhaps still being written): say so, keep the document.
+        The watcher reports the file again when it changes once more."""
+        self.area.show_bar("changedOnDisk", f"{self._name()} changed on disk but cannot be read now ({message}). "
+                           "Your document is unchanged.", [("reloadButton", "Try again", self.reload)])
+
+    def _opened(self, *_) -> None:
+        """Another document (or this one again): no notice about the earlier one holds."""
+        self.area.close_bar("alsoOpen")
+        self._settled()
+
     def _settled(self, *_) -> None:
         """Opened or saved by us: earlier notices about the file on disk no longer hold."""
         for kind in ("changedOnDisk", "deletedOnDisk"):
@@ -304,11 +316,12 @@ class DiskPrompt(QObject):
             self.dialog = None
 
     # -- the choices ------------------------------------------------------------------------------------
-    def reload(self) -> None:
-        """Read the file again through the normal loader; the unsaved edits go (the user chose this)."""
+    def reload(self, quiet: bool = False) -> None:
+        """Read the file again through the normal loader; the unsaved edits go (the user chose this).
+        ``quiet``: not asked for by the user, so a failure is an info bar, not an error box."""
         path = self.session.doc.path
         if path:
-            self.file_ops.open_path(path, ask=False)
+            self.file_ops.open_path(path, ask=False, quiet=quiet)
 
     def keep_mine(self) -> None:
         """Keep the edits: the document stays modified, and Save still asks before overwriting the other version."""

@@ -332,3 +332,18 @@ def test_a_file_deleted_then_written_again_by_another_program_is_noticed(qtbot, 
     with qtbot.waitSignal(window.file_ops.opened, timeout=10000):
         bar(window, "changedOnDisk").buttons["reloadButton"].click()
     assert [n.type_name for n in window.session.doc.roots] == ["Torus"]
+
+
+def test_a_file_caught_half_written_is_no_error_box_and_is_read_when_complete(qtbot, windows, tmp_path):
+    target = tmp_path / "scene.3dmf"
+    scene(target, "Box")
+    window = windows()
+    open_and_wait(qtbot, window, target)
+    with qtbot.waitSignal(window.file_ops.reload_failed, timeout=10000):
+        target.write_bytes(b"3DMetafile ( 1 6 Normal toc> )\nBox ( 1 2 ")  # another program, not done yet
+    assert window.errors == [], "a reload the user did not ask for shows no error box"
+    assert "cannot be read now" in bar(window, "changedOnDisk").text
+    assert [n.type_name for n in window.session.doc.roots] == ["Box"]
+    with qtbot.waitSignal(window.file_ops.opened, timeout=10000):
+        rewrite_in_place(target, "Torus")  # ...and now it is
+    assert [n.type_name for n in window.session.doc.roots] == ["Torus"] and window.info_area.bars() == []
