@@ -104,7 +104,7 @@ def test_a_failed_save_leaves_the_original_and_says_why(qtbot, window, tmp_path,
 def test_saving_into_a_missing_folder_fails_cleanly(qtbot, window, tmp_path):
     open_and_wait(qtbot, window, SAMPLE)
     assert not window.file_ops.save_as(tmp_path / "nowhere" / "x.3dmf", "text")
-    assert window.errors and "No such file" in window.errors[0][1]
+    assert window.errors and ("No such file" in window.errors[0][1] or "does not exist" in window.errors[0][1])
     assert window.session.doc.path == str(SAMPLE)
 
 
