@@ -57,15 +57,15 @@ class Job:
 
 
 def expand_inputs(inputs: Iterable[str]) -> tuple[list[str], bool]:
-    """The files to convert (folders expanded to the 3DMF files below them, in sorted order) and whether the
+    """The files to convert (folders expanded to the 3DMF files below them, by extension or by their first
+    bytes, in sorted order) and whether the
     command is a batch (several inputs or any folder).  A missing path is kept: it fails as its own file."""
     files: list[str] = []
     batch = False
     for name in inputs:
         if os.path.isdir(name):
             batch = True
-            found = sorted(str(p) for p in Path(name).rglob("*")
-                           if p.is_file() and p.suffix.lower() in THREEDMF_EXTENSIONS)
+            found = sorted(str(p) for p in Path(name).rglob("*") if p.is_file() and _looks_3dmf(p))
             files.extend(found)
         else:
             files.append(name)
@@ -77,6 +77,19 @@ def expand_inputs(inputs: Iterable[str]) -> tuple[list[str], bool]:
             seen.add(key)
             unique.append(f)
     return unique, batch or len(unique) > 1
+
+
+def _looks_3dmf(path: Path) -> bool:
+    """A 3DMF extension, or 3DMF's first bytes (classic Mac files on a CD-ROM often have no extension)."""
+    if path.suffix.lower() in THREEDMF_EXTENSIONS:
+        return True
+    from threedmf.io.files import detect_encoding
+
+    try:
+        with open(path, "rb") as f:
+            return detect_encoding(f.read(4096)) is not None
+    except OSError:
+        return False
 
 
 def format_of(path: str) -> str | None:

@@ -132,10 +132,11 @@ def test_output_names_fall_back_to_numbers():
 def test_a_folder_input_converts_its_3dmf_files(tmp_path, capsys, fake):
     make_3dmf(tmp_path / "cd" / "a.3dmf")
     make_3dmf(tmp_path / "cd" / "sub" / "b.3dm")
+    make_3dmf(tmp_path / "cd" / "sub" / "NOEXT")  # a classic Mac file: found by its first bytes
     (tmp_path / "cd" / "readme.txt").write_text("not a model")
     code, _, err = run(capsys, "export", tmp_path / "cd", "-o", tmp_path / "out", "--format", "glb")
     assert code == 0, err
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["a.glb", "b.glb"]
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["NOEXT.glb", "a.glb", "b.glb"]
 
 
 def test_a_bad_file_among_good_ones_fails_alone_with_one_line(tmp_path, capsys, fake):
