@@ -113,11 +113,11 @@ class Run:
 def _field_plan(f) -> _FieldPlan | None:
     prim = f.primitive
     kind = prim.scalar
-    if prim.semantic == "flags" or f.enum in FLAG_TABLES:
-        kind = "u4"  # flags are read as Uns32 whatever their width (text_codec._decode_flags)
+    comps = prim.components
+    if not f.is_array and comps == 1 and (prim.semantic == "flags" or f.enum in FLAG_TABLES):
+        kind = "u4"  # a flags value is read as Uns32 whatever its width (text_codec._decode_flags)
     if kind not in _KINDS:
         return None
-    comps = prim.components
     if f.is_array:
         if not f.count.isdigit():
             return None  # sized by another field: only a real decode can tell
