@@ -10,15 +10,21 @@ field 22 of ``/proc/PID/stat``, clock ticks since boot) and the boot id
 (``/proc/sys/kernel/random/boot_id``), and the host name.  The writer counts
 as alive only when all of them match a running process.
 
-Without ``/proc`` (macOS, Windows) the start time and boot id are None and
-the check falls back to "a process with that pid exists" — the old,
-best-effort behaviour.  Pure Python, no Qt: used by the editor and testable
-on its own.
+Without ``/proc`` the best the system offers is used: on macOS and the BSDs
+``ps -o lstart=`` (start time, to the second, as seconds since the epoch) and
+``sysctl -n kern.boottime`` (the boot time stands in for a boot id); where
+neither exists (Windows) start time and boot id are None and the check falls
+back to "a process with that pid exists".  Values are only ever compared on
+the machine that wrote them.  Pure Python, no Qt: used by the editor and
+testable on its own.
 """
 from __future__ import annotations
 
 import os
+import re
 import socket
+import subprocess
+import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -56,13 +62,31 @@ class Identity:
                    str(boot) if isinstance(boot, str) and boot else None, str(host) if isinstance(host, str) else "")
 
 
+def _run(args: list[str]) -> str | None:
+    """A system tool's output, or None when it is missing, fails or hangs (never an exception)."""
+    try:
+        done = subprocess.run(args, capture_output=True, text=True, timeout=2, check=False)
+    except (OSError, subprocess.SubprocessError, ValueError):
+        return None
+    return done.stdout.strip() if done.returncode == 0 and done.stdout.strip() else None
+
+
+def _has_proc() -> bool:
+    return os.path.isdir(os.path.join(PROC, "self"))
+
+
 def boot_id() -> str | None:
     """This boot's id (changes at every reboot), or None where the system does not tell."""
     try:
         with open(os.path.join(PROC, "sys", "kernel", "random", "boot_id"), encoding="ascii") as fh:
             return fh.read().strip() or None
     except (OSError, UnicodeDecodeError):
+        pass
+    if _has_proc() or os.name == "nt":
         return None
+    boot = _run(["sysctl", "-n", "kern.boottime"])  # "{ sec = 1734490000, usec = 12 } Fri Dec 18 ..."
+    found = re.search(r"sec\s*=\s*(\d+)", boot or "")
+    return f"boottime-{found.group(1)}" if found else None
 
 
 def start_time(pid: int) -> int | None:
@@ -76,12 +100,23 @@ def start_time(pid: int) -> int | None:
         with open(os.path.join(PROC, str(pid), "stat"), "rb") as fh:
             stat = fh.read()
     except OSError:
-        return None
+        return None if _has_proc() or os.name == "nt" else _ps_start_time(pid)
     fields = stat[stat.rfind(b")") + 1:].split()
     # after the name: field 3 (state) is fields[0], so field 22 (starttime) is fields[19]
     try:
         return int(fields[19])
     except (IndexError, ValueError):
+        return None
+
+
+def _ps_start_time(pid: int) -> int | None:
+    """Where there is no /proc: ``ps -o lstart=`` ("Fri Dec 18 03:18:11 2026") as whole seconds since the epoch."""
+    text = _run(["ps", "-o", "lstart=", "-p", str(pid)])
+    if text is None:
+        return None
+    try:
+        return int(time.mktime(time.strptime(" ".join(text.split()), "%a %b %d %H:%M:%S %Y")))
+    except (ValueError, OverflowError):
         return None
 
 

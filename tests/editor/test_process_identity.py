@@ -64,7 +64,8 @@ def test_this_process_is_running_and_a_reused_pid_is_not():
 def test_a_gone_process_and_no_identity_are_not_running():
     pid = gone_pid()
     assert not is_running(Identity(pid, None, None, process_identity.host_name()))
-    assert not is_running(current().__class__(pid, current().start_time, current().boot_id, current().host))
+    me = current()
+    assert not is_running(Identity(pid, me.start_time, me.boot_id, me.host))
     assert not is_running(None)
 
 
@@ -151,3 +152,26 @@ def test_describe_counts_several_windows():
                                                                                     file_owners.Path("b"))]
     text = describe("f.3dmf", owners)
     assert text.startswith("f.3dmf is also open in 2 other 3DMF Studio windows (") and "pid 7" in text
+
+
+def test_without_proc_ps_and_sysctl_stand_in(tmp_path, monkeypatch):
+    monkeypatch.setattr(process_identity, "PROC", str(tmp_path / "no-proc"))
+    monkeypatch.setattr(process_identity.os, "name", "posix")
+    answers = {
+        "ps": "Fri Dec 18 03:18:11 2026",
+        "sysctl": "{ sec = 1734490000, usec = 12 } Fri Dec 18 02:00:00 2026",
+    }
+    monkeypatch.setattr(process_identity, "_run", lambda args: answers.get(args[0]))
+    started = process_identity.start_time(os.getpid())
+    assert started == int(__import__("time").mktime((2026, 12, 18, 3, 18, 11, 0, 0, -1)))
+    assert process_identity.boot_id() == "boottime-1734490000"
+    me = current()
+    assert is_running(me) and not is_running(replace(me, start_time=started + 1))
+    answers.clear()  # no ps, no sysctl (or they failed): pid only
+    assert process_identity.start_time(os.getpid()) is None and process_identity.boot_id() is None
+    assert is_running(Identity(os.getpid(), None, None, me.host))
+
+
+def test_a_missing_or_hanging_tool_is_none(monkeypatch):
+    assert process_identity._run(["/nonexistent/tool-3dmf"]) is None
+    assert process_identity._run([sys.executable, "-c", "import sys; sys.exit(3)"]) is None
