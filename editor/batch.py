@@ -385,11 +385,13 @@ def run(jobs: list[Job], workers: int, timeout: float | None = DEFAULT_TIMEOUT,
                                 pending.appendleft(i)
                             running.clear()
                             broken = True  # the pool must go: its workers are busy with the late files
-            finally:
-                if broken:
-                    _kill_pool(pool)
-                else:
-                    pool.shutdown(wait=True)
+            except BaseException:  # Ctrl-C: stop the workers now (their safe writes remove their temporary files)
+                _kill_pool(pool)
+                raise
+            if broken:
+                _kill_pool(pool)
+            else:
+                pool.shutdown(wait=True)
 
     stage(queue, max(1, workers), isolated=False)
     stage(suspects, 1, isolated=True)
