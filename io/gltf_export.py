@@ -288,7 +288,7 @@ class _Writer:
             a = a.astype(np.uint16 if comp == UNSIGNED_SHORT else np.uint32)
         else:
             comp = FLOAT
-            a = a.astype(np.float32)
+            a = _float32(a)
         view = self.view(a.tobytes(), ELEMENT_ARRAY_BUFFER if indices else ARRAY_BUFFER)
         count = len(a) if a.ndim > 1 else a.size
         acc = g.Accessor(bufferView=view, componentType=comp, count=int(count), type=kind)
@@ -447,6 +447,8 @@ class _Writer:
         finite = np.isfinite(points).all(axis=1)
         if not finite.all():  # evaluation gave stand-ins already; this is only a guard for the validator
             points = np.where(finite[:, None], points, 0.0)
+        if len(points) and float(np.abs(points).max()) > F32_MAX:
+            self.report.add("out-of-range-clamped", path, "coordinates beyond float32's range clamped to it")
         attrs = g.Attributes(POSITION=self.accessor(points, "VEC3", minmax=True))
         if normals is not None and kind == "triangles":
             attrs.NORMAL = self.accessor(_unit_normals(normals), "VEC3")
@@ -486,6 +488,17 @@ class _Writer:
         else:
             self.points += n
         return prim
+
+
+F32_MAX = float(np.finfo(np.float32).max)
+
+
+def _float32(a: np.ndarray) -> np.ndarray:
+    """float32 copy with values past float32's range clamped to it and NaN as 0 (glTF floats are finite)."""
+    a = np.asarray(a, np.float64)
+    if not np.isfinite(a).all() or (a.size and float(np.abs(a).max()) > F32_MAX):
+        a = np.clip(np.nan_to_num(a, nan=0.0, posinf=F32_MAX, neginf=-F32_MAX), -F32_MAX, F32_MAX)
+    return a.astype(np.float32)
 
 
 def _smooth_normals(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
@@ -590,7 +603,15 @@ def _same_local(a: _Use, b: _Use) -> bool:
 
 
 def export_gltf(doc, name: str, binary: bool = True) -> ExportResult:
-    """The document as glTF 2.0: ``{name}.glb`` (everything embedded) or ``{name}.gltf`` + ``.bin`` + PNGs."""
+    """The document as glTF 2.0: ``{name}.glb`` (everything embedded) or ``{name}.gltf`` + ``.bin`` + PNGs.
+
+    Total like evaluation: damaged numbers (NaN, overflow) are clamped or left out and reported, never raised.
+    """
+    with np.errstate(all="ignore"):
+        return _export(doc, name, binary)
+
+
+def _export(doc, name: str, binary: bool) -> ExportResult:
     report = LossReport(input=str(getattr(doc, "path", None) or ""), output=f"{name}.{'glb' if binary else 'gltf'}")
     collector = _Collector(report)
     scene = walk(doc, collector)
@@ -627,7 +648,8 @@ def export_gltf(doc, name: str, binary: bool = True) -> ExportResult:
             node = g.Node(name=object_name(other.node, other.path), mesh=mesh,
                           extras={EXTRAS_PATH: format_path(other.path), EXTRAS_TYPE: other.node.type_name})
             if group:
-                node.matrix = _node_matrix(other.matrix)
+                if not np.array_equal(other.matrix, np.eye(4)):  # the identity is glTF's default
+                    node.matrix = _node_matrix(other.matrix)
                 # the other uses' primitives are the representative's; count what they draw too
                 if j != i:
                     for it in other.items:

@@ -361,7 +361,7 @@ def test_referenced_object_drawn_twice_is_one_mesh_with_two_nodes():
     pos = data(gl, gl.meshes[0].primitives[0].attributes.POSITION).astype(np.float64)
     drawn = {it.path: it for it in scene.items}
     for node in uses:
-        m = np.array(node.matrix).reshape(4, 4)  # = the 3DMF row-vector matrix
+        m = np.eye(4) if node.matrix is None else np.array(node.matrix).reshape(4, 4)  # = the 3DMF row-vector matrix
         world = np.column_stack([pos, np.ones(len(pos))]) @ m
         item = drawn[tuple(node.extras[EXTRAS_PATH].split("/"))]
         np.testing.assert_allclose(np.sort(world[:, :3], axis=0), np.sort(item.points, axis=0), atol=1e-5)
@@ -454,3 +454,78 @@ def test_loss_report_summary_wording():
     assert r.summary() == "Ant.3dmf -> Ant.glb: 12 objects, 3,412 triangles, 2 textures; 3 losses (2 style-dropped, 1 marker-as-point)"
     failed = LossReport("a.3dmf", "a.glb", status="failed", error="not a 3DMF file")
     assert failed.summary() == "a.3dmf -> a.glb: failed: not a 3DMF file"
+
+
+# ------------------------------------------------------------------------------------------------------
+# every kind of document the tests above make, and damaged ones, pass the validator
+FEATURE_DOCS = {
+    "textured": texture_doc("ARGB16", 4, "0xFC00001FFC00801F", shader="Shader ( Clamp Wrap )",
+                            uv_transform="ShaderUVTransform ( 0.5 0.5 0  -0.5 0.5 0  0.1 0 1 )"),
+    "blend": texture_doc("ARGB32", 8, "0x80FF0000FF00FF00FF0000FFFFFFFFFF"),
+    "sheared": texture_doc("RGB16", 4, "0x7C00001F7C00001F", uv_transform="ShaderUVTransform ( 1 0 0  1 1 0  0 0 1 )"),
+    "lines": "Line ( 0 0 0 1 0 0 ) PolyLine ( 3 0 0 0 0 1 0 1 1 0 ) Point ( 2 2 2 ) Marker ( 1 1 1  0 0  8 1 1 BigEndian 0xFF )",
+    "camera": """Container ( ViewAngleAspectCamera ( 0.6 1.5 ) CameraPlacement ( 0 0 10  5 0 10  0 1 0 ) CameraRange ( 0.5 500 ) )
+        Container ( OrthographicCamera ( -2 1 3 -1 ) CameraPlacement ( 0 0 10  0 0 0  0 1 0 ) ) Triangle ( 0 0 0 1 0 0 0 1 0 )""",
+    "lights": """AmbientLight ( ) DirectionalLight ( 0 -1 0 False ) PointLight ( 1 2 3 None False )
+        SpotLight ( 0 5 0  0 -1 0  False None 0.2 0.5 None ) Triangle ( 0 0 0 1 0 0 0 1 0 )""",
+    "instances": f"""shared: Container ( {SQUARE} )
+        BeginGroup ( DisplayGroup ( ) ) Translate ( 5 0 0 ) Reference ( 1 ) EndGroup ( )
+        BeginGroup ( DisplayGroup ( ) ) Scale ( 2 2 2 ) Rotate ( Z 1.0 ) Reference ( 1 ) EndGroup ( )
+        BeginGroup ( DisplayGroup ( ) ) Scale ( -1 1 1 ) Reference ( 1 ) EndGroup ( )
+        toc: TableOfContents ( x> 2 -1 1 16 1  1 shared> TriMesh )""",
+    "colours": """Container ( TriMesh ( 2 1 0 0 4 0  0 1 2  0 2 3  0 0 0  1 0 0  1 1 0  0 1 0  0 0 0 1 1 0 False )
+        AttributeArray ( 5 0 0 0 0  1 0 0  0 0 1 ) ) Container ( Triangle ( 0 0 1 1 0 1 0 1 1 ) Container ( AttributeSet ( )
+        TransparencyColor ( 0.3 0.3 0.3 ) EmissiveColor ( 1 0 0 ) ) )""",
+    "quadrics": """SubdivisionStyle ( Constant 12 8 ) Container ( Cone ( 0 0 1  1 0 0  0 1 0  0 0 0 ) Caps ( Bottom ) )
+        Torus ( 0 0 1 1 0 0 0 1 0 0 0 0 0.5 ) Ellipsoid ( 0 0 1  1 0 0  0 1 0  0 0 0 ) Box ( 1 0 0  0 1 0  0 0 1  0 0 0 )""",
+    "empty": "",
+}
+
+
+@pytest.mark.parametrize("fmt", ["glb", "gltf"])
+def test_feature_documents_pass_the_validator_without_errors_or_warnings(fmt, tmp_path):
+    reason = validator_skip_reason()
+    if reason:
+        pytest.skip(reason)
+    mains = []
+    for key, body in FEATURE_DOCS.items():
+        res = export_document(doc_of(body), fmt, key)
+        for name, blob in res.files.items():
+            (tmp_path / name).write_bytes(blob)
+        mains.append(tmp_path / next(iter(res.files)))
+    for path, report in validate_many(mains).items():
+        issues = report["issues"]
+        assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, (path, issues["messages"][:5])
+
+
+def test_damaged_documents_export_without_raising_and_validate(tmp_path):
+    """Documents with NaN, infinite and absurd values (the evaluation fuzzer's mutations) still export to
+    a GLB without a traceback, and every one of them validates."""
+    from hypothesis import given, strategies as st
+    from tests.model.test_scene_total import FUZZ, Document, fresh_pool, mutate, new
+
+    written: list = []
+
+    @FUZZ
+    @given(st.data())
+    def run(data):
+        pool = fresh_pool()
+        picks = data.draw(st.lists(st.integers(0, len(pool) - 1), min_size=1, max_size=6))
+        roots = [pool[i] for i in picks]
+        if data.draw(st.booleans()):
+            group = new("DisplayGroup")
+            group.members = roots[len(roots) // 2:]
+            roots = roots[:len(roots) // 2] + [group]
+        doc = Document(roots=roots)
+        mutate(data, doc, data.draw(st.integers(1, 6)))
+        res = export_document(doc, "glb", "fuzz")
+        assert res.report.status == "ok"
+        path = tmp_path / f"fuzz{len(written)}.glb"
+        path.write_bytes(res.files["fuzz.glb"])
+        written.append(path)
+
+    run()
+    assert written
+    if validator_skip_reason() is None:
+        for path, report in validate_many(written).items():
+            assert report["issues"]["numErrors"] == 0, (path, errors_of(report))
