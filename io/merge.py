@@ -526,6 +526,11 @@ def _merge_in_place(ctx, path, item, obj, a: Primitive, b: Primitive, nb, invers
         if index is None:
             report.add("not-merged", path, f"edited {key} are not merged: the TriMesh has no vertex {key} array")
             continue
+        if key != "normals" and not _exported_from_vertices(key, item, a, vmap):
+            what = "a baked ShaderUVTransform" if key == "uvs" else "face colours or inherited attributes"
+            report.add("not-merged", path, f"edited {key} are not merged: the export's {key} come from {what}, "
+                                           "not from the TriMesh's vertex array")
+            continue
         vertices, rows = _last_per_vertex(parts[rows], rows)
         values = convert(rows).astype(np.float32)
         before, after = getattr(a, key), getattr(b, key)
@@ -537,6 +542,19 @@ def _merge_in_place(ctx, path, item, obj, a: Primitive, b: Primitive, nb, invers
             values[:, :width] = np.where(same, stored[vertices, :width], values[:, :width])
         ctx.commands.append(SetArrayElements(obj_path + (f"c{index}",), "values", vertices, values))
     return True
+
+
+def _exported_from_vertices(key: str, item, a: Primitive, vmap: np.ndarray) -> bool:
+    """Whether the reference export's UVs/colours are the draw item's per-point values (v flipped for UVs)."""
+    used = vmap >= 0
+    if key == "uvs":
+        source, exported = item.uvs, None if a.uvs is None else _uvs_back(a.uvs[used])
+    else:
+        source, exported = item.point_colors, None if a.colors is None else a.colors[used, :3]
+    if source is None or exported is None or getattr(item, "cell_colors", None) is not None and key == "colors":
+        return False
+    expected = np.asarray(source, np.float64)[vmap[used]][:, :exported.shape[1]]
+    return bool(np.allclose(exported, expected, rtol=0, atol=1e-5, equal_nan=True))
 
 
 def _normals_back(nb: np.ndarray, inverse: np.ndarray, normals: np.ndarray) -> np.ndarray:

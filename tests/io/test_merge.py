@@ -214,3 +214,33 @@ def test_bad_edited_files_are_one_line_errors(tmp_path, capsys):
         assert not (tmp_path / "out.3dmf").exists()
     with pytest.raises(InteropError):
         merge_into(read(src), load_gltf(plain.read_bytes()))
+
+
+def test_vertex_colours_come_back_and_untouched_channels_keep_their_bits():
+    from threedmf.model import CATALOGUE
+    from threedmf.model.node import Node
+
+    doc = _mesh_doc()
+    mesh = doc.roots[1]
+    colours = np.array([[0.1, 0.2, 0.3], [0.4, 0.5, 0.6], [0.7, 0.8, 0.9], [0.3, 0.3, 0.3]], np.float32)
+    mesh.children.append(Node(CATALOGUE["AttributeArray"], {"attributeType": 5, "reserved": 0, "positionOfArray": 2,
+                                                             "positionInArray": 1, "useArrayFlag": 0, "values": colours}, []))
+    mesh.fields["numVertexAttributeTypes"] = 2
+    glb = export_document(doc, "glb", "m").files["m.glb"]
+    g = pygltflib.GLTF2.load_from_bytes(glb)
+    prim = next(m.primitives[0] for m in g.meshes)
+    acc = g.accessors[prim.attributes.COLOR_0]
+    offset, count = _blob_view(g, prim.attributes.COLOR_0)
+    width = {"VEC3": 3, "VEC4": 4}[acc.type]
+    blob = bytearray(g.binary_blob())
+    values = np.frombuffer(bytes(blob), "<f4", count * width, offset).reshape(-1, width).copy()
+    values[2, 0] = 0.25  # vertex 2 gets less red
+    blob[offset:offset + values.nbytes] = values.astype("<f4").tobytes()
+    g.set_binary_blob(bytes(blob))
+    report = merge_into(doc, load_gltf(b"".join(g.save_to_bytes())))
+    assert report.counts["objects"] == 1 and not report.losses, report.losses
+    merged = mesh.children[1]["values"]
+    expected = colours.copy()
+    expected[2, 0] = 0.25
+    assert np.array_equal(merged, expected)  # green and blue of vertex 2, and every other vertex: the file's bits
+    assert np.array_equal(mesh.children[0]["values"], mesh["points"][:, :2])  # the UVs were not touched
