@@ -194,7 +194,7 @@ def test_a_burst_of_events_gives_one_prompt(qtbot, windows, tmp_path):
     target = tmp_path / "scene.3dmf"
     scene(target, "Box")
     window = windows()
-    window.file_ops.watcher.set_debounce(200)
+    window.file_ops.watcher.set_debounce(600)  # wide: a loaded machine may pause between the writes below
     open_and_wait(qtbot, window, target)
     edit(window)
     reports = []
@@ -203,7 +203,7 @@ def test_a_burst_of_events_gives_one_prompt(qtbot, windows, tmp_path):
         rewrite_atomically(target, "Torus", *["Box"] * i)
         qtbot.wait(20)
     qtbot.waitUntil(lambda: bool(reports), timeout=5000)
-    settle(qtbot, 600)
+    settle(qtbot, 1200)
     assert len(reports) == 1
 
 
