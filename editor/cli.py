@@ -61,7 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
     enc.add_argument("--text", dest="encoding", action="store_const", const="text")
     enc.add_argument("--binary", dest="encoding", action="store_const", const="binary")
     s.add_argument("--little-endian", action="store_true", help="binary only: write byte-swapped (FMD3) little-endian")
-    s.add_argument("--force", action="store_true", help="write even when IN reads with error findings (exit 0)")
+    s.add_argument("--force", action="store_true",
+                   help="write even when IN reads with error findings (exit 0), or when OUT has other hard links")
 
     s = sub.add_parser("render", help="render a file to a PNG image (headless; no X server needed)")
     s.add_argument("file")
@@ -70,7 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--view", default="file", choices=["file", "iso", "front", "back", "left", "right", "top", "bottom"],
                    help="the file's camera (default; falls back to iso when it has none) or a standard view fitted to the scene")
     s.add_argument("--aa", action="store_true", help="8x multisampling (slower on CPU renderers)")
-    s.add_argument("--force", action="store_true", help="render even when FILE reads with error findings (exit 0)")
+    s.add_argument("--force", action="store_true",
+                   help="render even when FILE reads with error findings (exit 0), or when the image has other hard links")
 
     s = sub.add_parser("pick", help="what is under a pixel of the image the file's camera shows, nearest first")
     s.add_argument("file")
@@ -365,30 +367,41 @@ def _location_of(doc, node):
     return None
 
 
-def _unwritable(target: Path) -> int | None:
-    """Say in one line why ``target`` cannot be an output file (and return the exit code), or None."""
-    if target.is_dir():
-        print(f"3dmf: error: {target} is a folder; give a file name", file=sys.stderr)
-        return EXIT_USAGE
-    if str(target.parent) and not target.parent.is_dir():
-        print(f"3dmf: error: cannot write {target}: folder {target.parent} does not exist", file=sys.stderr)
-        return EXIT_ERRORS
+def _unwritable(target: Path, inputs: tuple = (), force: bool = False) -> int | None:
+    """Say in one line why ``target`` cannot be an output file (and return the exit code), or None.
+
+    The safe writer's own check (:func:`threedmf.io.safe_write.check_output`), run before any reading or
+    encoding: a folder, device, FIFO, socket, the input under any spelling (compared by file identity) or a
+    file with other hard links (unless ``--force``) is refused with exit 2; a missing folder with exit 1."""
+    from threedmf.io.safe_write import OutputRefused, check_output
+
+    try:
+        check_output(target, inputs, force)
+    except OutputRefused as exc:
+        print(f"3dmf: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE if exc.usage else EXIT_ERRORS
     return None
+
+
+def _write_failed(target: Path, exc: BaseException) -> int:
+    """One line for an output that could not be written (the old file, if any, is untouched)."""
+    from threedmf.io.safe_write import OutputRefused
+
+    if isinstance(exc, OutputRefused):
+        print(f"3dmf: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE if exc.usage else EXIT_ERRORS
+    reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+    kept = "; the existing file is unchanged" if target.exists() else ""
+    print(f"3dmf: error: cannot write {target}: {reason}{kept}", file=sys.stderr)
+    return EXIT_ERRORS
 
 
 def cmd_convert(args) -> int:
     if args.little_endian and args.encoding != "binary":
         print("3dmf: error: --little-endian applies to --binary output only", file=sys.stderr)
         return EXIT_USAGE
-    src, dst = Path(args.input), Path(args.output)
-    if dst.exists() and src.exists():
-        try:
-            if os.path.samefile(src, dst):
-                print(f"3dmf: error: OUT is the same file as IN ({dst}); convert never overwrites its input", file=sys.stderr)
-                return EXIT_USAGE
-        except OSError:
-            pass
-    problem = _unwritable(dst)
+    dst = Path(args.output)
+    problem = _unwritable(dst, (args.input,), args.force)
     if problem is not None:
         return problem
     doc = _load(args.input)
@@ -400,13 +413,13 @@ def cmd_convert(args) -> int:
     from threedmf.io import WriteError, write
 
     try:
-        notes = write(doc, dst, encoding=args.encoding, byteorder="little" if args.little_endian else "big")
+        notes = write(doc, dst, encoding=args.encoding, byteorder="little" if args.little_endian else "big",
+                      inputs=(args.input,), force=args.force)
     except WriteError as exc:
         print(f"3dmf: error: cannot write {dst}: {exc}", file=sys.stderr)
         return EXIT_ERRORS
     except OSError as exc:
-        print(f"3dmf: error: cannot write {dst}: {exc.strerror or exc}", file=sys.stderr)
-        return EXIT_ERRORS
+        return _write_failed(dst, exc)
     for f in notes:
         print(f"3dmf: {dst}: {f.severity}: {f.message}", file=sys.stderr)
     return EXIT_OK
@@ -414,7 +427,7 @@ def cmd_convert(args) -> int:
 
 def cmd_render(args) -> int:
     out = Path(args.output)
-    problem = _unwritable(out)
+    problem = _unwritable(out, (args.file,), args.force)
     if problem is not None:
         return problem
     doc = _load(args.file)
@@ -424,7 +437,7 @@ def cmd_render(args) -> int:
     if refused is not None:
         return refused
     try:
-        from threedmf.widgets.offscreen import render, write_png
+        from threedmf.widgets.offscreen import png_bytes, render
     except ImportError as exc:
         print(f"3dmf: error: rendering needs VTK and pyvista ({exc})", file=sys.stderr)
         return EXIT_ERRORS
@@ -434,19 +447,16 @@ def cmd_render(args) -> int:
     _report_evaluation(scene, args.file)  # warnings: the image is still made from everything else
     try:
         image, scene = render(doc, args.size, args.view, args.aa, scene=scene)
+        encoded = png_bytes(image)
     except Exception as exc:  # a VTK/driver failure must still be one line (and is a bug to report)
         print(f"3dmf: error: rendering {args.file} failed ({type(exc).__name__}: {exc})", file=sys.stderr)
         return EXIT_ERRORS
-    tmp = out.with_name(f".{out.name}.tmp.png")
+    from threedmf.io.safe_write import safe_write
+
     try:
-        write_png(image, tmp)
-        if not tmp.exists():
-            raise OSError("the PNG writer produced no file")
-        os.replace(tmp, out)
+        safe_write(out, encoded, inputs=(args.file,), force=args.force)
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        print(f"3dmf: error: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
-        return EXIT_ERRORS
+        return _write_failed(out, exc)
     return EXIT_OK
 
 

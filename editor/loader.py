@@ -66,13 +66,19 @@ def _parse(data: bytes, path: str, reader: Reader, control: Control) -> Document
 
 
 def _read_bytes(path: str, control: Control) -> bytes:
+    from threedmf.io.files import open_input
+
     try:
-        size = os.path.getsize(path)
-        if os.path.isdir(path):
-            raise IsADirectoryError
+        try:
+            fh = open_input(path)  # folders, devices, FIFOs and files not starting as 3DMF are refused at once
+        except ThreeDMFError as exc:
+            prefix = f"{path}: "
+            raise ThreeDMFError(exc.message[len(prefix):] if exc.message.startswith(prefix) else exc.message,
+                                exc.location) from None
         parts: list[bytes] = []
         done = 0
-        with open(path, "rb") as fh:
+        with fh:
+            size = os.fstat(fh.fileno()).st_size
             while True:
                 control.check()
                 chunk = fh.read(CHUNK)

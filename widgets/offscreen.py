@@ -78,9 +78,15 @@ def _stage(doc, size, view: str, antialias: bool, scene=None):
     return renderer, window, scene
 
 
-def write_png(image, path) -> None:
+def png_bytes(image) -> bytes:
+    """``image`` ((height, width, 3) uint8 RGB, top row first) encoded as PNG, in memory.
+
+    Why in memory: ``vtkPNGWriter`` writing to a file reports a full disk only as a VTK error message and
+    leaves a truncated PNG behind, with the command still exiting 0.  Encoding to memory, then writing the
+    bytes through :func:`threedmf.io.safe_write.safe_write`, checks every write and never truncates an
+    existing image."""
     import vtk
-    from vtk.util.numpy_support import numpy_to_vtk
+    from vtk.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 
     h, w, _ = image.shape
     data = vtk.vtkImageData()
@@ -88,6 +94,21 @@ def write_png(image, path) -> None:
     flat = numpy_to_vtk(image[::-1].reshape(-1, 3).copy(), deep=True)
     data.GetPointData().SetScalars(flat)
     writer = vtk.vtkPNGWriter()
-    writer.SetFileName(str(path))
+    writer.WriteToMemoryOn()
     writer.SetInputData(data)
     writer.Write()
+    result = writer.GetResult()
+    encoded = vtk_to_numpy(result).tobytes() if result is not None and result.GetNumberOfTuples() else b""
+    if writer.GetErrorCode() or not encoded.startswith(b"\x89PNG\r\n\x1a\n"):
+        raise OSError(f"the PNG encoder failed (VTK error code {writer.GetErrorCode()})")
+    return encoded
+
+
+def write_png(image, path, *, inputs=(), force: bool = False) -> None:
+    """Write ``image`` as a PNG file through the safe writer (``inputs``: files the image must not replace).
+
+    Raises :class:`~threedmf.io.safe_write.OutputRefused` or the ``OSError`` that stopped the write; an
+    existing file at ``path`` is then untouched."""
+    from threedmf.io.safe_write import safe_write
+
+    safe_write(path, png_bytes(image), inputs=inputs, force=force)
