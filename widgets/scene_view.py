@@ -115,13 +115,14 @@ def _prompt_switching():
                 sys.setswitchinterval(_switching["saved"])
 
 
-def update_job(builder: SceneBuilder, doc, change):
-    """The work of a background update: re-evaluate through ``builder.cache`` (incrementally when
-    ``change`` is given) and make the actors that changed; the renderer is not touched."""
+def update_job(builder: SceneBuilder, cache: SceneCache, doc, change):
+    """The work of a background update: re-evaluate through ``cache`` (the builder's, taken on the UI
+    thread; incrementally when ``change`` is given) and make the actors that changed; the renderer is
+    not touched."""
 
     def job(control: Control):
         with _prompt_switching():
-            scene = builder.cache.evaluate(doc, change)
+            scene = cache.evaluate(doc, change)
             control.check()
             return scene, builder.prepare_update(scene, lambda: control.cancelled)
 
@@ -321,11 +322,12 @@ class SceneView(QWidget):
             change, self._changes = self._changes, Change()
             change = change if self._changes_known else None
             self._changes_known = True
-            if self._heavy and self.background_builds and self.builder.scene is not None:
+            if (self._heavy or self._costly(change)) and self.background_builds and self.builder.scene is not None:
                 self._start_update(change)
                 return
+            t1 = time.perf_counter()
             self.builder.update(self.session.doc, change)
-            self._heavy = time.perf_counter() - t0 > HEAVY_UPDATE_S
+            self._heavy = time.perf_counter() - t1 > HEAVY_UPDATE_S  # evaluation and actors, not the frame
             self._refresh_cameras()
             self._emit_evaluated()
         elif pending == "visibility":
@@ -335,9 +337,23 @@ class SceneView(QWidget):
         self.last_update_ms = (time.perf_counter() - t0) * 1000
         self._render()
 
+    def _costly(self, change) -> bool:
+        """Whether an edit may make evaluation expensive: it changed a SubdivisionStyle or a Reference, or
+        (a structure edit or an unknown one: everything is evaluated again) the document now holds one."""
+        doc = self.session.doc
+        if change is None or change.structure:
+            return is_large(doc)
+        for path in change.fields[:100]:
+            try:
+                if doc.node_at(path).type_name in COSTLY_TYPES:
+                    return True
+            except (KeyError, IndexError, ValueError, AttributeError):
+                continue
+        return False
+
     def _start_update(self, change) -> None:
         """Re-evaluate an edit in a worker (see the module docstring); the current scene stays drawn."""
-        update = Task(update_job(self.builder, self.session.doc, change), name="SceneView update")
+        update = Task(update_job(self.builder, self.builder.cache, self.session.doc, change), name="SceneView update")
         update.succeeded.connect(partial(self._on_updated, update))
         update.failed.connect(partial(self._on_updated, update))
         self._update, self.updating, self._after_build = update, True, None
@@ -492,8 +508,9 @@ class SceneView(QWidget):
 
     def _rebuild(self) -> None:
         t0 = time.perf_counter()
-        self._show_scene(self.builder.build(self.session.doc))
-        self._heavy = time.perf_counter() - t0 > HEAVY_UPDATE_S
+        scene = self.builder.build(self.session.doc)
+        self._heavy = time.perf_counter() - t0 > HEAVY_UPDATE_S  # evaluation and actors, not the frame
+        self._show_scene(scene)
         self._emit_evaluated()
 
     @property

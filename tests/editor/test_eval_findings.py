@@ -148,3 +148,24 @@ def test_findings_follow_incremental_evaluation(qtbot, window, tmp_path):
         window.session.undo_stack.undo()
         view.render_now()
     assert [CLIPPED in m for _, m, _ in evaluation_rows(window)] == [True]
+
+
+def test_an_edit_that_adds_a_huge_subdivision_to_a_light_document_goes_to_the_worker(qtbot, window, tmp_path):
+    from threedmf.io import read_bytes
+    from threedmf.model.commands import Insert
+
+    view = window.scene_view
+    open_and_wait(qtbot, window, write(tmp_path, "torus.3dmf", "3DMetafile ( 1 6 Normal toc> )\nTorus ( )\n"))
+    qtbot.waitUntil(lambda: not view.building and view.builder.scene is not None and bool(view.builder.scene.items),
+                    timeout=30000)
+    assert not view._heavy, "a plain Torus is built and updated on the UI thread"
+    style = read_bytes(SUBDIVIDED.encode()).roots[0]
+    ticks = Ticks(lambda: view.updating).start()
+    try:
+        window.session.push(Insert((), "roots", 0, style))
+        qtbot.waitUntil(lambda: view.updating, timeout=5000)
+        qtbot.waitUntil(lambda: not view.updating and bool(evaluation_rows(window)), timeout=30000)
+    finally:
+        ticks.stop()
+    assert ticks.longest < STALL_LIMIT, f"the window froze for {ticks.longest * 1000:.0f} ms while re-evaluating"
+    assert [CLIPPED in m for _, m, _ in evaluation_rows(window)] == [True]
