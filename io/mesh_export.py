@@ -25,6 +25,7 @@ from ..model.scene import DrawItem, Scene, evaluate
 from ..model.scene.pixels import PixelError, decode_image
 from .interop import ExportResult, InteropError, LossReport
 from .numtext import format_numbers
+from .png import encode_png
 
 __all__ = ["export_mesh", "export_obj", "export_ply", "export_stl", "object_name", "crease_normals"]
 
@@ -138,6 +139,7 @@ def crease_normals(points: np.ndarray, cells: np.ndarray, degrees: float = CREAS
     fa, fb = corner_face[order[left]], corner_face[order[right]]
     keep = np.einsum("ij,ij->i", unit[fa], unit[fb]) >= np.cos(np.radians(degrees)) - 1e-9
     keep |= fa == fb
+    keep |= length[fa] == 0  # a triangle with no area takes the smooth normal of its vertex
     acc = np.zeros((len(sv), 3))
     np.add.at(acc, left[keep], fn[fb[keep]])
     with np.errstate(all="ignore"):
@@ -146,7 +148,14 @@ def crease_normals(points: np.ndarray, cells: np.ndarray, degrees: float = CREAS
     acc[norm == 0] = unit[corner_face[order]][norm == 0]
     out = np.empty((len(sv), 3))
     out[order] = acc
-    return out.reshape(m, 3, 3)
+    out = out.reshape(m, 3, 3)
+    zero = ~np.any(out, axis=2)
+    if zero.any():  # a vertex only degenerate triangles use: the mean of its triangle's other corners
+        mean = out.sum(axis=1)
+        with np.errstate(all="ignore"):
+            mean /= np.where(np.linalg.norm(mean, axis=1) == 0, 1.0, np.linalg.norm(mean, axis=1))[:, None]
+        out[zero] = np.broadcast_to(mean[:, None, :], out.shape)[zero]
+    return out
 
 
 def _prepare(doc: Document, report: LossReport, want_normals: bool) -> tuple[Scene, list[_Mesh], list[DrawItem]]:
@@ -275,32 +284,32 @@ def export_obj(doc: Document, name: str) -> ExportResult:
     materials: dict[tuple, str] = {}
     nv = nt = nn = 0
     used_names: dict[str, int] = {}
+    pieces = _Pieces()
     for mesh in meshes:
         item = mesh.item
         label = _unique(_safe_name(object_name(doc, item.path)), used_names)
         tex_file = _texture_png(item, name, textures, files, report)
         mat = _material_name(item, tex_file, materials, mtl)
-        obj.write(f"o {label}\ng {label}\nusemtl {mat}\n".encode())
+        pieces.text(f"o {label}\ng {label}\nusemtl {mat}\n".encode())
         pts = np.asarray(mesh.points, np.float32)
         if mesh.colors is not None:
-            obj.write(format_numbers(np.hstack([pts, np.clip(np.asarray(mesh.colors, np.float32), 0, 1)]), "f32", 6,
-                                     "v ", as_bytes=True).tobytes())
+            pieces.block(("f32", 6, "v "), np.hstack([pts, np.clip(np.asarray(mesh.colors, np.float32), 0, 1)]))
             if mesh.opacity is not None and np.any(np.asarray(mesh.opacity) < 1):
                 report.add("vertex-opacity-dropped", _pstr(item.path), "per-vertex transparency not kept in OBJ")
         else:
-            obj.write(format_numbers(pts, "f32", 3, "v ", as_bytes=True).tobytes())
+            pieces.block(("f32", 3, "v "), pts)
         slots = [mesh.cells + 1 + nv]
         if mesh.uvs is not None:
-            obj.write(format_numbers(np.asarray(mesh.uvs, np.float32), "f32", 2, "vt ", as_bytes=True).tobytes())
+            pieces.block(("f32", 2, "vt "), np.asarray(mesh.uvs, np.float32))
             slots.append(mesh.cells + 1 + nt)
             nt += len(mesh.uvs)
         if mesh.normals is not None:
-            obj.write(format_numbers(np.asarray(mesh.normals, np.float32), "f32", 3, "vn ", as_bytes=True).tobytes())
+            pieces.block(("f32", 3, "vn "), np.asarray(mesh.normals, np.float32))
             if mesh.uvs is None:
                 slots.append(np.full_like(mesh.cells, -1))  # v//vn
             slots.append(mesh.cells + 1 + nn)
             nn += len(mesh.normals)
-        obj.write(_face_lines(slots, "f ").tobytes())
+        pieces.block(("faces", len(slots)), np.stack(slots, axis=2).reshape(len(mesh.cells), 3 * len(slots)))
         nv += len(pts)
     n_objects = len(meshes)
     for item in others:
@@ -309,17 +318,18 @@ def export_obj(doc: Document, name: str) -> ExportResult:
             continue
         label = _unique(_safe_name(object_name(doc, item.path)), used_names)
         mat = _material_name(item, None, materials, mtl)
-        obj.write(f"o {label}\ng {label}\nusemtl {mat}\n".encode())
-        obj.write(format_numbers(pts, "f32", 3, "v ", as_bytes=True).tobytes())
+        pieces.text(f"o {label}\ng {label}\nusemtl {mat}\n".encode())
+        pieces.block(("f32", 3, "v "), pts)
         cells = np.asarray(item.cells, np.int64)
         if item.kind == "lines":
-            obj.write(format_numbers(cells.reshape(-1, 2) + 1 + nv, "int", 2, "l ", as_bytes=True).tobytes())
+            pieces.block(("int", 2, "l "), cells.reshape(-1, 2) + 1 + nv)
         else:
-            obj.write(format_numbers(cells.reshape(-1) + 1 + nv, "int", 1, "p ", as_bytes=True).tobytes())
+            pieces.block(("int", 1, "p "), cells.reshape(-1, 1) + 1 + nv)
             if item.image is not None:
                 report.add("marker-as-point", _pstr(item.path), f"{item.type_name} exported as a point (its image is not kept)")
         nv += len(pts)
         n_objects += 1
+    pieces.write(obj)
     out = {f"{name}.obj": obj.getvalue(), mtl_name: mtl.getvalue().encode()}
     out.update(files)
     _finish(report, meshes, n_objects, len(files))
@@ -332,10 +342,47 @@ def _unique(label: str, used: dict[str, int]) -> str:
     return label if n == 0 else f"{label}_{n}"
 
 
-def _face_lines(slots: list[np.ndarray], head: str) -> np.ndarray:
-    """``f a/b/c ...`` lines for (m, 3) index arrays per slot; -1 slots are left empty (``a//c``)."""
-    g = len(slots)
-    stacked = np.stack(slots, axis=2).reshape(len(slots[0]), 3 * g)  # a b c per corner
+class _Pieces:
+    """The OBJ text in file order, with every run of numbers of one kind formatted in one numtext call.
+
+    Formatting per object would pay numtext's set-up once per object (a corpus file has up to a
+    hundred); one call per kind, cut back into per-object line ranges, keeps the work in numpy.
+    """
+
+    def __init__(self) -> None:
+        self.parts: list[tuple] = []  # ("text", bytes) | ("block", key, index in its kind)
+        self.blocks: dict[tuple, list[np.ndarray]] = {}
+
+    def text(self, data: bytes) -> None:
+        self.parts.append(("text", data))
+
+    def block(self, key: tuple, rows: np.ndarray) -> None:
+        if len(rows):
+            self.blocks.setdefault(key, []).append(rows)
+            self.parts.append(("block", key, len(self.blocks[key]) - 1))
+
+    def write(self, out: io.BytesIO) -> None:
+        cut: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        for key, arrays in self.blocks.items():
+            rows = np.concatenate(arrays)
+            if key[0] == "faces":
+                text = _face_lines(rows, key[1], "f ")
+            else:
+                text = format_numbers(rows, key[0], key[1], key[2], as_bytes=True)
+            ends = np.flatnonzero(text == 10) + 1
+            line_ends = np.cumsum([len(a) for a in arrays])
+            stops = ends[line_ends - 1]
+            cut[key] = (text, np.r_[0, stops])
+        for part in self.parts:
+            if part[0] == "text":
+                out.write(part[1])
+            else:
+                text, bounds = cut[part[1]]
+                out.write(text[bounds[part[2]]:bounds[part[2] + 1]].tobytes())
+
+
+def _face_lines(stacked: np.ndarray, g: int, head: str) -> np.ndarray:
+    """``f a/b/c ...`` lines for (m, 3 g) corner indices (g slots per corner); -1 slots stay empty (``a//c``)."""
     empty = stacked < 0
     text = format_numbers(np.where(empty, 0, stacked), "int", 3 * g, head, as_bytes=True).copy()
     if g == 1:
@@ -366,17 +413,13 @@ def _texture_png(item: DrawItem, name: str, textures: dict[int, str], files: dic
         report.add("texture-dropped", _pstr(item.path), f"texture not decoded ({exc})")
         textures[key] = None  # type: ignore[assignment]
         return None
-    from PIL import Image
-
     kind = int(tex.fields.get("pixelType", 0))
     if kind not in (0, 1):
         report.add("pixel-type-converted", _pstr(item.path),
                    f"{tex.type_name} pixel type {kind} written as 8-bit RGBA PNG")
-    buf = io.BytesIO()
     opaque = bool((rgba[..., 3] == 255).all())
-    Image.fromarray(np.ascontiguousarray(rgba[..., :3] if opaque else rgba), "RGB" if opaque else "RGBA").save(buf, "PNG")
     fname = f"{name}_tex{len([v for v in textures.values() if v])}.png"
-    files[fname] = buf.getvalue()
+    files[fname] = encode_png(rgba[..., :3] if opaque else rgba)  # the glTF exporter's encoder: same bytes
     textures[key] = fname
     if item.wrap[0] != item.wrap[1]:
         report.add("wrap-mode-changed", _pstr(item.path), "different u and v boundaries: OBJ has one clamp flag")
