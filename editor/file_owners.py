@@ -76,9 +76,9 @@ class OpenFileRecords:
         info = {"path": real, "owner": self.identity.to_json(), "opened_at": time.time()}
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
-            tmp = record.with_name(record.name + ".tmp")
-            tmp.write_text(json.dumps(info), encoding="utf-8")
-            os.replace(tmp, record)
+            from threedmf.io.safe_write import safe_write
+
+            safe_write(record, json.dumps(info).encode("utf-8"))  # the one safe writer (a killed writer's temp is cleaned)
             self._mine, self._path = record, real
         except OSError:
             self._mine, self._path = None, real

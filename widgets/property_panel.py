@@ -16,6 +16,7 @@ Dialog-driven actions have a method that takes the answer
 """
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -359,8 +360,18 @@ class PropertyPanel(QWidget):
         node = self.node()
         if node is None or node.type_name not in IMAGE_TYPES:
             raise ValueError("the shown object has no image")
-        if not rgba_to_qimage(decode_image(node)).save(path):
-            raise ValueError(f"could not write an image to {path}")
+        from PySide6.QtCore import QBuffer, QByteArray, QIODevice
+
+        from threedmf.io.safe_write import safe_write
+
+        encoded = QByteArray()
+        buffer = QBuffer(encoded)
+        buffer.open(QIODevice.OpenModeFlag.WriteOnly)
+        kind = (os.path.splitext(path)[1].lstrip(".") or "png").upper()  # encoded in memory, written by the safe writer
+        if not rgba_to_qimage(decode_image(node)).save(buffer, kind):
+            raise ValueError(f"could not encode the image as {kind} for {path}")
+        buffer.close()
+        safe_write(path, bytes(encoded.data()))
 
     def replace_texture_dialog(self) -> None:  # pragma: no cover - thin dialog wrapper
         path, _ = QFileDialog.getOpenFileName(self, "Replace image", "", "Images (*.png *.jpg *.jpeg *.bmp *.gif)")
@@ -395,8 +406,9 @@ class PropertyPanel(QWidget):
         value = node.fields.get(field) if node is not None else None
         if not isinstance(value, np.ndarray):
             raise ValueError(f"{field!r} is not raw data")
-        with open(path, "wb") as fh:
-            fh.write(np.ascontiguousarray(value, np.uint8).tobytes())
+        from threedmf.io.safe_write import safe_write
+
+        safe_write(path, np.ascontiguousarray(value, np.uint8).tobytes())  # checked, atomic, symlinks kept
 
     def import_raw_dialog(self, field: str) -> None:  # pragma: no cover - thin dialog wrapper
         path, _ = QFileDialog.getOpenFileName(self, f"Import {field}")
