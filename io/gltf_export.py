@@ -57,6 +57,8 @@ EXTRAS_PATH, EXTRAS_TYPE = "3dmf_path", "3dmf_type"
 #: to smooth normals: a fan of a million triangles around one vertex would otherwise need 10^12.
 MAX_CREASE_PAIRS = 20_000_000
 
+#: Distinct looks of one referenced object compared before the rest of its uses are left in world space.
+MAX_INSTANCE_GROUPS = 16
 PIXEL_TYPE_NAMES = {0: "RGB32", 1: "ARGB32", 2: "RGB16", 3: "ARGB16", 4: "RGB16_565", 5: "RGB24"}
 REPEAT, CLAMP_TO_EDGE, LINEAR = 10497, 33071, 9729
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
@@ -128,10 +130,13 @@ def crease_normals(points: np.ndarray, cells: np.ndarray, angle: float = CREASE_
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Vertex normals with edges sharper than ``angle`` degrees kept creased, as the renderer shades.
 
-    Each corner (a face at a vertex) averages the normals of the faces around its vertex that lie within
-    ``angle`` of its own face; corners of one vertex that end up with the same normal share one output
-    point.  Returns (source point of each output point, unit normals, new triangles), or None when the
-    mesh is too dense around some vertex to compare corners pairwise (:data:`MAX_CREASE_PAIRS`).
+    Each corner (a face at a vertex) averages the unit normals of the faces around its vertex that lie
+    within ``angle`` of its own face; corners of one vertex that end up with the same normal share one
+    output point.  A vertex whose faces all lie within ``angle / 2`` of their mean is smooth (every pair
+    is then within ``angle``) and costs no pairwise comparison, so a smooth million-triangle mesh takes
+    linear time; only the vertices on creases compare their corners pairwise.  Returns (source point of
+    each output point, unit normals, new triangles), or None when the creased vertices have too many
+    corner pairs to compare (:data:`MAX_CREASE_PAIRS`).
     """
     cells = np.asarray(cells, np.int64).reshape(-1, 3)
     p = np.asarray(points, np.float64)
@@ -141,26 +146,44 @@ def crease_normals(points: np.ndarray, cells: np.ndarray, angle: float = CREASE_
     unit = face / np.where(length == 0, 1.0, length)
     vert = cells.reshape(-1)
     corner_face = np.repeat(np.arange(len(cells)), 3)
-    order = np.argsort(vert, kind="stable")
-    sorted_vert = vert[order]
-    starts = np.flatnonzero(np.r_[True, sorted_vert[1:] != sorted_vert[:-1]])
-    sizes = np.diff(np.r_[starts, len(sorted_vert)])
-    if int((sizes.astype(np.int64) ** 2).sum()) > MAX_CREASE_PAIRS:
-        return None
-    # every (corner, other corner of the same vertex) pair, in sorted order
-    size_of = np.repeat(sizes, sizes)             # per sorted corner: its vertex's valence
-    start_of = np.repeat(starts, sizes)           # per sorted corner: where its vertex's run starts
-    first = np.repeat(np.arange(len(sorted_vert)), size_of)
-    run_start = np.repeat(np.cumsum(np.r_[0, size_of[:-1]]), size_of)
-    second = np.repeat(start_of, size_of) + (np.arange(len(first)) - run_start)
-    fa, fb = corner_face[order[first]], corner_face[order[second]]
-    close = np.einsum("ij,ij->i", unit[fa], unit[fb]) >= math.cos(math.radians(angle)) - 1e-9
-    acc = np.zeros((len(sorted_vert), 3))
+    corner_unit = unit[corner_face]
+    total = np.zeros((len(p), 3))
     for k in range(3):
-        acc[:, k] = np.bincount(first[close], weights=unit[fb[close], k], minlength=len(sorted_vert))
-    norm = np.linalg.norm(acc, axis=1, keepdims=True)
-    corner_normal = np.empty((len(vert), 3))
-    corner_normal[order] = acc / np.where(norm == 0, 1.0, norm)
+        total[:, k] = np.bincount(vert, weights=corner_unit[:, k], minlength=len(p))
+    mean = _unit_normals(total)
+    half = math.cos(math.radians(angle / 2)) - 1e-9
+    corner_ok = np.einsum("ij,ij->i", corner_unit, mean[vert]) >= half
+    smooth_vertex = np.bincount(vert, weights=(~corner_ok).astype(np.float64), minlength=len(p)) == 0
+    corner_normal = mean[vert]
+    key = vert.copy()
+    sharp = np.flatnonzero(~smooth_vertex[vert])
+    if len(sharp):
+        sv = vert[sharp]
+        order = np.argsort(sv, kind="stable")
+        sorted_vert = sv[order]
+        starts = np.flatnonzero(np.r_[True, sorted_vert[1:] != sorted_vert[:-1]])
+        sizes = np.diff(np.r_[starts, len(sorted_vert)])
+        if int((sizes.astype(np.int64) ** 2).sum()) > MAX_CREASE_PAIRS:
+            return None
+        # every (corner, other corner of the same vertex) pair among the creased vertices' corners
+        size_of = np.repeat(sizes, sizes)
+        start_of = np.repeat(starts, sizes)
+        first = np.repeat(np.arange(len(sorted_vert)), size_of)
+        run_start = np.repeat(np.cumsum(np.r_[0, size_of[:-1]]), size_of)
+        second = np.repeat(start_of, size_of) + (np.arange(len(first)) - run_start)
+        fa, fb = corner_face[sharp[order[first]]], corner_face[sharp[order[second]]]
+        close = np.einsum("ij,ij->i", unit[fa], unit[fb]) >= math.cos(math.radians(angle)) - 1e-9
+        acc = np.zeros((len(sorted_vert), 3))
+        for k in range(3):
+            acc[:, k] = np.bincount(first[close], weights=unit[fb[close], k], minlength=len(sorted_vert))
+        norm = np.linalg.norm(acc, axis=1, keepdims=True)
+        sharp_normal = np.empty((len(sharp), 3))
+        sharp_normal[order] = acc / np.where(norm == 0, 1.0, norm)
+        corner_normal = corner_normal.copy()
+        corner_normal[sharp] = sharp_normal
+        rows = np.column_stack([sv.astype(np.float64), np.round(sharp_normal, 6)])
+        _, which = np.unique(rows, axis=0, return_inverse=True)
+        key[sharp] = len(p) + which.reshape(-1)
     bad = np.linalg.norm(corner_normal, axis=1) < 0.5
     if bad.any():
         # degenerate faces (a sphere's poles): borrow the smooth normal of every face at the same place,
@@ -171,18 +194,16 @@ def crease_normals(points: np.ndarray, cells: np.ndarray, angle: float = CREASE_
         for k in range(3):
             smooth[:, k] = np.bincount(place[vert], weights=np.repeat(face[:, k], 3), minlength=len(smooth))
         corner_normal[bad] = _unit_normals(smooth)[place[vert[bad]]]
-    key = np.column_stack([vert.astype(np.float64), np.round(corner_normal, 6)])
-    uniq, inverse = np.unique(key, axis=0, return_inverse=True)
-    source = uniq[:, 0].astype(np.int64)
-    normals = corner_normal[np.unique(inverse.reshape(-1), return_index=True)[1]]
-    return source, normals, inverse.reshape(-1, 3).astype(np.int64)
+    uniq, first_corner, inverse = np.unique(key, return_index=True, return_inverse=True)
+    return vert[first_corner], corner_normal[first_corner], inverse.reshape(-1, 3).astype(np.int64)
 
 
 def _unit_normals(n: np.ndarray) -> np.ndarray:
     """Unit vectors (the validator rejects others); zero or non-finite ones become +Z."""
     n = np.asarray(n, np.float64)
-    n = np.where(np.isfinite(n), n, 0.0)
-    length = np.linalg.norm(n, axis=1, keepdims=True)
+    if not np.isfinite(n).all():
+        n = np.where(np.isfinite(n), n, 0.0)
+    length = np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
     out = n / np.where(length == 0, 1.0, length)
     out[length[:, 0] < 1e-12] = (0.0, 0.0, 1.0)
     return out
@@ -260,7 +281,8 @@ class _Writer:
     def __init__(self, name: str, binary: bool, report: LossReport):
         self.name, self.binary, self.report = name, binary, report
         self.gltf = g.GLTF2(asset=g.Asset(version="2.0", generator="3DMF Studio"))
-        self.blob = bytearray()
+        self.chunks: list = []  # the binary buffer as bytes-like pieces, joined once at the end
+        self.size = 0
         self.extensions: set[str] = set()
         self.materials: dict[tuple, int] = {}
         self.images: dict[int, tuple[int, str]] = {}  # id(texture node) -> (image index, alpha kind)
@@ -272,12 +294,16 @@ class _Writer:
         self.points = 0
 
     # -- buffers -----------------------------------------------------------------------------------------
-    def view(self, data: bytes, target: int | None = None) -> int:
-        pad = (-len(self.blob)) % 4
-        self.blob.extend(b"\0" * pad)
-        offset = len(self.blob)
-        self.blob.extend(data)
-        self.gltf.bufferViews.append(g.BufferView(buffer=0, byteOffset=offset, byteLength=len(data), target=target))
+    def view(self, data, target: int | None = None) -> int:
+        """A buffer view of ``data`` (bytes, or a C-contiguous array: kept as it is, copied once at the end)."""
+        pad = (-self.size) % 4
+        if pad:
+            self.chunks.append(b"\0" * pad)
+        offset = self.size + pad
+        size = data.nbytes if isinstance(data, np.ndarray) else len(data)
+        self.chunks.append(data)
+        self.size = offset + size
+        self.gltf.bufferViews.append(g.BufferView(buffer=0, byteOffset=offset, byteLength=size, target=target))
         return len(self.gltf.bufferViews) - 1
 
     def accessor(self, array: np.ndarray, kind: str, indices: bool = False, minmax: bool = False,
@@ -289,7 +315,7 @@ class _Writer:
         else:
             comp = FLOAT
             a = _float32(a)
-        view = self.view(a.tobytes(), ELEMENT_ARRAY_BUFFER if indices else ARRAY_BUFFER)
+        view = self.view(np.ascontiguousarray(a), ELEMENT_ARRAY_BUFFER if indices else ARRAY_BUFFER)
         count = len(a) if a.ndim > 1 else a.size
         acc = g.Accessor(bufferView=view, componentType=comp, count=int(count), type=kind)
         if minmax:
@@ -578,6 +604,8 @@ def _instances(uses: list[_Use]) -> dict[int, list[int]]:
             use = uses[i]
             if not _is_trs(use.matrix) or np.linalg.det(use.matrix[:3, :3]) < 0:
                 continue
+            if len(groups) >= MAX_INSTANCE_GROUPS and not any(len(grp) > 1 for grp in groups):
+                break  # uses that keep differing (inherited colours, say): world space, without quadratic work
             for grp in groups:
                 ref = uses[grp[0]]
                 if len(ref.items) == len(use.items) and all(_same_look(a, b) for a, b in zip(ref.items, use.items)) \
@@ -705,6 +733,8 @@ def _note_use(use: _Use, path: str, report: LossReport) -> None:
         report.add("style-dropped", path, "FillStyle Points dropped: exported filled")
     if any(it.backfacing == 2 for it in use.items):
         report.add("style-dropped", path, "BackfacingStyle Flip exported as double-sided")
+    if any(it.material.ambient != 1.0 for it in use.items if it.kind == "triangles"):
+        report.add("attribute-dropped", path, "AmbientCoefficient dropped (glTF has no ambient term)")
     if any(it.highlighted for it in use.items):
         report.add("style-dropped", path, "HighlightState dropped (glTF has no highlight)")
 
@@ -781,22 +811,27 @@ def _light(w: _Writer, light: LightItem, report: LossReport, hot_angle: float = 
 
 def _serialise(w: _Writer) -> dict[str, bytes]:
     gl = w.gltf
-    blob = bytes(w.blob) + b"\0" * ((-len(w.blob)) % 4)
-    if blob:
-        gl.buffers = [g.Buffer(byteLength=len(blob), uri=None if w.binary else f"{w.name}.bin")]
+    chunks = list(w.chunks)
+    tail = (-w.size) % 4
+    if tail:
+        chunks.append(b"\0" * tail)
+    size = w.size + tail
+    if size:
+        gl.buffers = [g.Buffer(byteLength=size, uri=None if w.binary else f"{w.name}.bin")]
     else:
         gl.bufferViews = []
     text = gl.gltf_to_json(separators=(",", ":"), indent=None)
     if w.binary:
         js = text.encode("utf-8")
         js += b" " * ((-len(js)) % 4)
-        body = struct.pack("<I4s", len(js), b"JSON") + js
-        if blob:
-            body += struct.pack("<I4s", len(blob), b"BIN\0") + blob
-        return {f"{w.name}.glb": struct.pack("<4sII", b"glTF", 2, 12 + len(body)) + body}
+        total = 12 + 8 + len(js) + (8 + size if size else 0)
+        head = [struct.pack("<4sII", b"glTF", 2, total), struct.pack("<I4s", len(js), b"JSON"), js]
+        if size:
+            head.append(struct.pack("<I4s", size, b"BIN\0"))
+        return {f"{w.name}.glb": b"".join(head + chunks)}
     files = {f"{w.name}.gltf": json.dumps(json.loads(text), indent=1).encode("utf-8")}
-    if blob:
-        files[f"{w.name}.bin"] = blob
+    if size:
+        files[f"{w.name}.bin"] = b"".join(chunks)
     files.update(w.png_files)
     return files
 
