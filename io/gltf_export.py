@@ -44,7 +44,7 @@ from threedmf.model.scene.pixels import PixelError, decode_image
 from threedmf.model.scene.tessellate import TESSELLATORS
 from threedmf.model.scene.transforms import apply, apply_vectors
 
-from .interop import ExportResult, InteropError, LossReport
+from .interop import ExportResult, LossReport
 from .png import encode_png
 
 __all__ = ["export_gltf", "crease_normals", "CREASE_ANGLE", "EXTRAS_PATH", "EXTRAS_TYPE"]
@@ -834,7 +834,3 @@ def _serialise(w: _Writer) -> dict[str, bytes]:
         files[f"{w.name}.bin"] = b"".join(chunks)
     files.update(w.png_files)
     return files
-
-
-# keep the error type at hand for callers importing it from here
-InteropError = InteropError

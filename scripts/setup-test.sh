@@ -134,6 +134,7 @@ ensure_project() {
 GLTF_VALIDATOR_VERSION="2.0.0-dev.3.10"
 ensure_gltf_validator() {
     local prefix="$VENV/node" pkg="$VENV/node/node_modules/gltf-validator/package.json"
+    export GLTF_VALIDATOR_DIR="$prefix/node_modules/gltf-validator" # where tests/gltf_validator.py looks
     if [ -f "$pkg" ] && grep -q "\"version\": *\"$GLTF_VALIDATOR_VERSION\"" "$pkg"; then
         return 0
     fi

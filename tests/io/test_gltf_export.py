@@ -529,3 +529,11 @@ def test_damaged_documents_export_without_raising_and_validate(tmp_path):
     if validator_skip_reason() is None:
         for path, report in validate_many(written).items():
             assert report["issues"]["numErrors"] == 0, (path, errors_of(report))
+
+
+def test_validator_helper_names_why_it_cannot_run(monkeypatch, tmp_path):
+    monkeypatch.setenv("GLTF_VALIDATOR_DIR", str(tmp_path / "missing"))
+    reason = validator_skip_reason()
+    assert reason is not None and ("not installed" in reason or "Node.js" in reason)
+    with pytest.raises(RuntimeError):
+        validate_many([tmp_path / "x.glb"])
