@@ -537,3 +537,26 @@ def test_validator_helper_names_why_it_cannot_run(monkeypatch, tmp_path):
     assert reason is not None and ("not installed" in reason or "Node.js" in reason)
     with pytest.raises(RuntimeError):
         validate_many([tmp_path / "x.glb"])
+
+
+def test_uses_that_look_different_are_not_instanced():
+    doc = doc_of(f"""shared: Container ( {SQUARE} )
+        BeginGroup ( DisplayGroup ( ) ) Container ( AttributeSet ( ) DiffuseColor ( 1 0 0 ) ) Translate ( 5 0 0 ) Reference ( 1 ) EndGroup ( )
+        BeginGroup ( DisplayGroup ( ) ) Container ( AttributeSet ( ) DiffuseColor ( 0 0 1 ) ) Translate ( 9 0 0 ) Reference ( 1 ) EndGroup ( )
+        toc: TableOfContents ( x> 2 -1 1 16 1  1 shared> TriMesh )""")
+    gl, res = glb(doc)
+    assert len(gl.meshes) == 3 and all(n.matrix is None for n in gl.nodes)  # world space, each with its colour
+    colours = {tuple(gl.materials[m.primitives[0].material].pbrMetallicRoughness.baseColorFactor) for m in gl.meshes}
+    assert (1.0, 0.0, 0.0, 1.0) in colours and (0.0, 0.0, 1.0, 1.0) in colours
+
+
+def test_evaluation_findings_and_mac_roman_names_reach_the_output():
+    doc = doc_of("""Container ( TriMesh ( 1 0 0 0 3 0  0 1 7  0 0 0  1 0 0  0 1 0  0 0 0 1 1 0 False )
+        Apple Computer, Inc.:NameElement ( ) CString ( "Caf\\x8E" ) )""")
+    _, res = glb(doc)
+    assert any(x.feature == "evaluation-finding" and x.path == "0" for x in res.report.losses)
+    doc = doc_of('Container ( Triangle ( 0 0 0 1 0 0 0 1 0 ) Container ( Apple Computer, Inc.:NameElement ( ) CString ( "x" ) ) )')
+    node = doc.roots[0].children[-1].children[0]
+    node.fields["string"] = "Café".encode("mac_roman")
+    gl, _ = glb(doc)
+    assert gl.nodes[0].name == "Café"
