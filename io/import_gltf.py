@@ -17,7 +17,9 @@ from __future__ import annotations
 import base64
 import math
 import os
+import struct
 import urllib.parse
+import warnings
 
 import numpy as np
 
@@ -40,14 +42,25 @@ class _Reader:
         self.name = os.path.basename(path)
         self.folder = os.path.dirname(os.path.abspath(path))
         with open(path, "rb") as fh:
-            head = fh.read(4)
+            head = fh.read(12)
+        if head[:4] == b"glTF":
+            version, length = struct.unpack_from("<II", head.ljust(12, b"\0"), 4)
+            if version != 2:
+                raise InteropError(f"{self.name}: GLB container version {version} (only glTF 2.0 is read)")
+            if length != os.path.getsize(path):
+                raise InteropError(f"{self.name}: GLB header says {length:,} bytes, the file has {os.path.getsize(path):,}")
         try:
-            if head == b"glTF":
-                self.gl = pygltflib.GLTF2().load_binary(path)
-            else:
-                self.gl = pygltflib.GLTF2().load_json(path)
+            with warnings.catch_warnings(record=True) as said:
+                warnings.simplefilter("always")
+                if head[:4] == b"glTF":
+                    self.gl = pygltflib.GLTF2().load_binary(path)
+                else:
+                    self.gl = pygltflib.GLTF2().load_json(path)
         except Exception as exc:  # pygltflib reports damage with many exception kinds
             raise InteropError(f"{self.name}: not a readable glTF file ({type(exc).__name__}: {exc})"[:400]) from None
+        for w in said[:20]:
+            report.add("gltf-warning", "", str(w.message).split(". Please open an issue")[0][:200])
+        _check_types(self.gl, self.name)
         if self.gl is None:
             raise InteropError(f"{self.name}: not a readable glTF file")
         self.buffers: dict[int, bytes] = {}
@@ -303,6 +316,91 @@ class _Reader:
         if self.gl.animations:
             self.report.add("animations-dropped", "", f"{len(self.gl.animations)} animation(s) not imported")
         return roots
+
+
+_INTS = {  # glTF fields that must be non-negative integers when present (JSON lets a file put anything there)
+    "bufferViews": ("buffer", "byteOffset", "byteLength", "byteStride"),
+    "accessors": ("bufferView", "byteOffset", "componentType", "count"),
+    "images": ("bufferView",), "textures": ("source", "sampler"), "samplers": ("wrapS", "wrapT"),
+    "nodes": ("mesh", "skin", "camera"), "buffers": ("byteLength",),
+}
+_REQUIRED = {"bufferViews": ("buffer", "byteLength"), "accessors": ("componentType", "count", "type")}
+_STRS = {"accessors": ("type",), "images": ("uri", "mimeType"), "buffers": ("uri",), "materials": ("alphaMode",)}
+
+
+def _is_index(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and 0 <= v < 2**53
+
+
+def _check_types(gl, name: str) -> None:
+    """Refuse, in one line, a glTF whose JSON puts the wrong kind of value where an index or name goes."""
+    def bad(where: str) -> InteropError:
+        return InteropError(f"{name}: {where} has a value of the wrong type")
+
+    if gl.scene is not None and not _is_index(gl.scene):
+        raise bad("scene")
+    for key in ("accessors", "bufferViews", "buffers", "images", "textures", "samplers", "nodes", "meshes",
+                "materials", "scenes", "animations"):
+        items = getattr(gl, key, None)
+        if items is None:
+            continue
+        if not isinstance(items, list):
+            raise bad(key)
+        for k, obj in enumerate(items):
+            for f in _REQUIRED.get(key, ()):
+                if getattr(obj, f, None) is None:
+                    raise InteropError(f"{name}: {key}[{k}] has no {f}")
+            for f in _INTS.get(key, ()):
+                v = getattr(obj, f, None)
+                if v is not None and not _is_index(v):
+                    raise bad(f"{key}[{k}].{f}")
+            for f in _STRS.get(key, ()):
+                v = getattr(obj, f, None)
+                if v is not None and not isinstance(v, str):
+                    raise bad(f"{key}[{k}].{f}")
+            if key in ("nodes", "scenes"):
+                lst = getattr(obj, "children" if key == "nodes" else "nodes", None)
+                if lst is not None and (not isinstance(lst, list) or not all(_is_index(c) for c in lst)):
+                    raise bad(f"{key}[{k}] children")
+            if key in ("nodes", "meshes", "materials") and getattr(obj, "name", None) is not None \
+                    and not isinstance(obj.name, str):
+                raise bad(f"{key}[{k}].name")
+            if key == "meshes":
+                prims = obj.primitives
+                if prims is not None and not isinstance(prims, list):
+                    raise bad(f"meshes[{k}].primitives")
+                for j, prim in enumerate(prims or []):
+                    for f in ("indices", "material", "mode"):
+                        v = getattr(prim, f, None)
+                        if v is not None and not _is_index(v):
+                            raise bad(f"meshes[{k}].primitives[{j}].{f}")
+                    attrs = prim.attributes
+                    for f in ("POSITION", "NORMAL", "TEXCOORD_0", "COLOR_0"):
+                        v = getattr(attrs, f, None) if attrs is not None else None
+                        if v is not None and not _is_index(v):
+                            raise bad(f"meshes[{k}].primitives[{j}].attributes.{f}")
+            if key == "materials":
+                pbr = obj.pbrMetallicRoughness
+                info = getattr(pbr, "baseColorTexture", None) if pbr is not None else None
+                if info is not None:
+                    for f in ("index", "texCoord"):
+                        v = getattr(info, f, None)
+                        if v is not None and not _is_index(v):
+                            raise bad(f"materials[{k}].baseColorTexture.{f}")
+                for f in ("baseColorFactor",):
+                    v = getattr(pbr, f, None) if pbr is not None else None
+                    if v is not None and not (isinstance(v, list) and all(_is_number(c) for c in v)):
+                        raise bad(f"materials[{k}].{f}")
+                v = obj.emissiveFactor
+                if v is not None and not (isinstance(v, list) and all(_is_number(c) for c in v)):
+                    raise bad(f"materials[{k}].emissiveFactor")
+                r = getattr(pbr, "roughnessFactor", None) if pbr is not None else None
+                if r is not None and not _is_number(r):
+                    raise bad(f"materials[{k}].roughnessFactor")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _uv_matrix(tt: dict) -> np.ndarray | None:
