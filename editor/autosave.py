@@ -25,6 +25,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QObject, QStandardPaths, QTimer, Signal
 from threedmf.io import read, write
+from threedmf.io.safe_write import safe_write
 from threedmf.model.document import Document
 
 from . import process_identity
@@ -175,9 +176,7 @@ class Autosave(QObject):
             write(doc, self.data_path, encoding="binary", byteorder="big")
             info = {"original": doc.path, "time": time.time(), **self.owner.to_json(),  # pid, start_time, boot_id, host
                     "encoding": doc.encoding, "byteorder": doc.byteorder}
-            tmp = self.sidecar_path.with_suffix(".json.tmp")
-            tmp.write_text(json.dumps(info), encoding="utf-8")
-            os.replace(tmp, self.sidecar_path)
+            safe_write(self.sidecar_path, json.dumps(info).encode("utf-8"))  # the one safe writer, as the copy
         except Exception as exc:  # recovery is best effort: say why, never interrupt the user's work
             self.failed.emit(f"autosave failed: {exc}")
             return False

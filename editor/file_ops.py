@@ -91,6 +91,10 @@ class FileOps(QObject):
         self.ask_revert: Callable[[str], bool] = lambda name: QMessageBox.question(
             window, "Revert", f"Discard your changes and reload {name} from disk?") == QMessageBox.StandardButton.Yes
         self.ask_overwrite: Callable[[str], bool] = lambda name: _default_ask_overwrite(window, name)
+        # (name, other links) -> replace this name anyway? (the safe writer refuses a hard-linked file unless forced)
+        self.ask_split_links: Callable[[str, int], bool] = lambda name, links: QMessageBox.question(
+            window, "Save", f"{name} has {links} other hard link(s). Saving replaces this name only; the other names "
+            "keep the old contents. Save anyway?") == QMessageBox.StandardButton.Yes
         self.show_error: Callable[[str, str], None] = lambda title, text: QMessageBox.critical(window, title, text)
         self._index_at_open = 0
         # The file the current document was read from or last saved to, as it was on disk then (None: no such file).
@@ -264,8 +268,14 @@ class FileOps(QObject):
         if self.changed_on_disk(path) and not self.ask_overwrite(Path(path).name):
             self.message.emit(f"Not saved: {path} was changed on disk since it was opened")
             return False
+        from threedmf.io.safe_write import other_links
+
+        links = other_links(path)
+        if links and not self.ask_split_links(Path(path).name, links):
+            self.message.emit(f"Not saved: {path} has {links} other hard link(s)")
+            return False
         try:
-            notes = self._write(doc, path, encoding, byteorder)
+            notes = self._write(doc, path, encoding, byteorder, force=bool(links))
         except OSError as exc:
             return self._save_failed(path, exc.strerror or str(exc))
         except Exception as exc:  # WriteError: an object that cannot be represented (names which one)
@@ -284,13 +294,14 @@ class FileOps(QObject):
             self._claim(path)
         return True
 
-    def _write(self, doc: Document, path: str, encoding: str, byteorder: str) -> list:
+    def _write(self, doc: Document, path: str, encoding: str, byteorder: str, force: bool = False) -> list:
         """The one place the editor writes a document file (the safe writer of :mod:`threedmf.io`), with the
-        watcher paused so our own write is never taken for another program's."""
+        watcher paused so our own write is never taken for another program's.  ``force``: the user agreed to
+        replace a file with other hard links."""
         from threedmf.io import write
 
         with self.watcher.paused():
-            return write(doc, path, encoding=encoding, byteorder=byteorder)
+            return write(doc, path, encoding=encoding, byteorder=byteorder, force=force)
 
     def _save_failed(self, path: str, reason: str) -> bool:
         where = Path(path)

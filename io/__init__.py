@@ -2,7 +2,7 @@
 
     doc = threedmf.io.read("Ant.3dmf")        # Document, with doc.findings
     threedmf.io.write(doc, "Ant.txt.3dmf", encoding="text")
-    threedmf.io.safe_write("notes.txt", b"...")  # every other output: checked, atomic, symlinks kept
+    threedmf.io.safe_write.safe_write("notes.txt", b"...")  # every other output: checked, atomic, symlinks kept
 
 Pure Python + numpy: importing this never loads Qt or VTK.
 """
@@ -12,7 +12,8 @@ from threedmf.model.findings import Finding, ThreeDMFError
 
 from .errors import WriteError
 from .files import ReadCancelled, read, read_bytes, write, write_bytes, encode, detect_encoding
-from .safe_write import HardLinked, OutputRefused, check_output, safe_write
+from . import safe_write  # the module (its function: threedmf.io.safe_write.safe_write), so patching and imports stay plain
+from .safe_write import HardLinked, OutputRefused, check_output
 
 __all__ = ["WriteError", "ReadCancelled", "read", "read_bytes", "write", "write_bytes", "encode", "detect_encoding", "ThreeDMFError", "Finding",
            "safe_write", "check_output", "OutputRefused", "HardLinked"]
