@@ -10,12 +10,12 @@ leaves the rest of the file readable is a finding with line:column.
 from __future__ import annotations
 
 import re
+from typing import Callable
 
 from threedmf.model.catalogue_data import CATALOGUE
 from threedmf.model.document import Document, TocInfo
-from threedmf.model.layouts import complete_fields
 from threedmf.model.findings import ERROR, INFO, WARNING, Finding, Location, ThreeDMFError
-from threedmf.model.node import Node, Ref, UnknownNode
+from threedmf.model.node import Node, Ref, UnknownNode, make_node
 from threedmf.model.paths import format_path
 from threedmf.model.validate import validate
 from threedmf.model.primitives import ENUM_LOOKUP
@@ -25,7 +25,7 @@ from .groups import GroupSequence
 from .refs import link_references
 from .text_codec import decode_layout_text
 from .text_lex import LEAF_STOP_RE, NAME_CHUNK_RE, SKIP_RE, BadNumber, LineMap, Mismatch, Tok, Values, token_number
-from .text_runs import Run, RunReader
+from .text_runs import Run, RunReader, completer
 
 MAX_DEPTH = 256
 try:  # a run of stray ')': possessive (Python 3.11+), so no backtracking state is kept per character
@@ -36,6 +36,10 @@ except re.error:  # pragma: no cover - Python 3.10: one at a time
 
 class _EndOfSequence(Exception):
     pass
+
+
+def _as_is(fields: dict) -> dict:
+    return fields
 
 
 class TextReader:
@@ -59,6 +63,7 @@ class TextReader:
         self.depth = 0
         self.runs = RunReader(data, self.text)
         self.stacked: dict[str, list] = {}  # runs decoded as arrays, handed to validation
+        self._completers: dict[int, Callable[[dict], dict]] = {}  # id(layout) -> what gives its fields the full layout's (defaults made once)
 
     # -- diagnostics ---------------------------------------------------------------
     def loc(self, offset: int) -> Location:
@@ -339,7 +344,10 @@ class TextReader:
             except (Mismatch, ValueError, KeyError, OverflowError):
                 values.reset(mark)
                 continue
-            return Node(t, complete_fields(t, layout, fields), layout=layout.name, loc=start)
+            complete = self._completers.get(id(layout))  # by identity: equal layouts of two types differ in defaults
+            if complete is None:
+                complete = self._completers[id(layout)] = completer(t, layout) or _as_is
+            return make_node(t, complete(fields), layout.name, start)
         if not t.layouts:
             return UnknownNode(name=t.name, text=self.text[body:end], loc=start)
         reason = "no TriMesh before it" if t.name == "AttributeArray" and parent is None else "its values fit none of its layouts"

@@ -132,7 +132,12 @@ def _immutable(value: Any) -> bool:
     return isinstance(value, (int, float, str, bytes)) or value is None
 
 
-def _completer(t: ObjectType, layout: Layout) -> Callable[[dict], dict] | None:
+def completer(t: ObjectType, layout: Layout) -> Callable[[dict], dict] | None:
+    """What gives fields read in ``layout`` the full layout's (``complete_fields``); None for the full layout.
+
+    An empty layout's defaults are made once and copied when they are all immutable values (a Box ( )
+    per line is common), otherwise ``complete_fields`` runs per object as it always did.
+    """
     if layout is t.layouts[0]:
         return None
     if not layout.fields:
@@ -157,7 +162,7 @@ def build_plan(name: str) -> Plan | None:
         count = sum(p.width for p in plans)
         if count in by_count:
             continue  # the first layout of a count wins (a later one is tried by the ordinary path)
-        by_count[count] = _LayoutPlan(layout, plans, _completer(t, layout)) if layout.when is None else None
+        by_count[count] = _LayoutPlan(layout, plans, completer(t, layout)) if layout.when is None else None
     if not any(by_count.values()):
         return None
     word = re.escape(name)
