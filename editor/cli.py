@@ -11,6 +11,15 @@ unclosed container, ...) is not silently accepted: ``info``, ``convert`` and
 ``render`` then write nothing - a command that fails leaves no output behind.
 ``--force`` writes anyway (the findings are still printed) and exits 0.
 
+Every output goes through the one safe writer (:mod:`threedmf.io.safe_write`):
+it is checked before the input is read - a folder, device, FIFO, socket or the
+input itself under any spelling (symlink, hard link, ``./``...) is refused,
+exit 2; a file with other hard links too, unless ``--force`` - then written to
+a temporary file beside the target, synced and renamed over it (a symlink's
+final target is replaced, the link kept).  A full disk or a read-only file
+system is one line and exit 1, with an existing output untouched.  Inputs
+that are not regular files (``/dev/zero``, a FIFO) are refused at once.
+
 ``info``, ``render`` and ``pick`` also evaluate the scene (what would be
 drawn).  What evaluation could not draw faithfully (subdivision clipped to its
 triangle budget, values that are not finite, set lists naming parts the object

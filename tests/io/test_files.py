@@ -158,3 +158,146 @@ def test_values_a_field_cannot_hold_are_refused_not_wrapped(encoding: str):
     mesh.fields["triangles"][0, 0] = 300 if mesh.fields["numPoints"] <= 0xFF else 70_000
     with pytest.raises(WriteError, match="TriMesh"):
         tio.write_bytes(doc, encoding)
+
+
+# -- inputs are checked before they are read -------------------------------------------------------------------
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "socket", "folder"])
+def test_non_regular_inputs_are_refused_at_once(tmp_path: Path, kind: str):
+    import socket
+    import time
+
+    path = {"device": Path("/dev/zero"), "folder": tmp_path}.get(kind, tmp_path / kind)
+    sock = None
+    if kind == "fifo":
+        os.mkfifo(path)  # no writer: opening it for reading the ordinary way would block forever
+    elif kind == "socket":
+        sock = socket.socket(socket.AF_UNIX)
+        sock.bind(str(path))
+    started = time.monotonic()
+    try:
+        with pytest.raises(ThreeDMFError, match={"fifo": "FIFO", "device": "device", "socket": "socket", "folder": "folder"}[kind]):
+            tio.read(path)
+    finally:
+        if sock is not None:
+            sock.close()
+    assert time.monotonic() - started < 2
+
+
+def test_a_file_that_does_not_start_as_3dmf_is_refused_from_its_first_bytes(tmp_path: Path, monkeypatch):
+    path = tmp_path / "junk.3dmf"
+    path.write_bytes(b"PK\x03\x04" + b"\0" * 100_000)
+    read_sizes = []
+    real_pread = os.pread
+    monkeypatch.setattr(files.os, "pread", lambda fd, n, off: read_sizes.append(n) or real_pread(fd, n, off))
+    with pytest.raises(ThreeDMFError, match="not a 3DMF file"):
+        tio.read(path)
+    assert read_sizes == [files.HEAD_SIZE], "only the head was read"
+
+
+def test_a_symlink_to_a_regular_file_reads(tmp_path: Path):
+    link = tmp_path / "link.3dmf"
+    link.symlink_to(SAMPLE)
+    assert first_difference(tio.read(link), tio.read(SAMPLE)) is None
+
+
+def _binary_boxes(n: int, trailing: int) -> bytes:
+    import struct
+
+    box = struct.pack(">II", int.from_bytes(b"box ", "big"), 48) + struct.pack(">12f", 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1)
+    return b"3DMF" + struct.pack(">IHHIQ", 16, 1, 6, 0, 0) + box * n + b"\0" * trailing
+
+
+@pytest.mark.parametrize("boxes, trailing, refused", [(40, 10_000, True), (40, 100, False), (400, 10_000, False)])
+def test_a_big_binary_file_must_be_mostly_objects(tmp_path: Path, monkeypatch, boxes: int, trailing: int, refused: bool):
+    """Past LARGE_FILE (lowered here) more trailing bytes than object bytes is refused before the file is read."""
+    monkeypatch.setattr(files, "LARGE_FILE", 1000)
+    path = tmp_path / "big.3dmf"
+    path.write_bytes(_binary_boxes(boxes, trailing))
+    if refused:
+        with pytest.raises(ThreeDMFError, match="follow the last object"):
+            tio.read(path)
+    else:
+        doc = tio.read(path)
+        assert len(doc.roots) == boxes and len(doc.trailing) == trailing
+
+
+def test_a_sparse_2_gb_file_after_a_valid_header_is_refused_without_memory(tmp_path: Path):
+    import subprocess
+    import sys
+
+    path = tmp_path / "zeros.3dmf"
+    with open(path, "wb") as fh:
+        fh.write(_binary_boxes(1, 0))
+        fh.truncate(2 << 30)  # sparse: no disk used
+    code = ("import resource, sys\nfrom threedmf import io\ntry:\n    io.read(sys.argv[1])\nexcept io.ThreeDMFError as e:\n"
+            "    print(e)\nprint(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n")
+    out = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=60)
+    message, peak_kib = out.stdout.strip().splitlines()
+    assert "follow the last object" in message
+    assert int(peak_kib) < 300_000, f"peak {peak_kib} KiB: the file was read into memory"
+
+
+# -- the writers never emit what the readers refuse ------------------------------------------------------------
+
+def _nested(levels: int):
+    from threedmf.model import Document, new
+
+    inner = new("Box")
+    for _ in range(levels):
+        inner = new("DisplayGroup", members=[inner])
+    return Document(roots=[inner])
+
+
+@pytest.mark.parametrize("encoding", ["binary", "text"])
+def test_writer_and_reader_nesting_limits_agree(tmp_path: Path, encoding: str):
+    from threedmf.io import WriteError
+
+    deepest = _nested(files.MAX_NESTING)
+    path = tmp_path / "deep.3dmf"
+    tio.write(deepest, path, encoding=encoding)
+    assert first_difference(deepest, tio.read(path)) is None
+    for levels in (files.MAX_NESTING + 1, 5000):
+        with pytest.raises(WriteError, match=f"nested {files.MAX_NESTING + 1} levels deep"):
+            tio.write_bytes(_nested(levels), encoding)
+
+
+def test_a_refused_output_costs_no_encoding(tmp_path: Path, monkeypatch):
+    from threedmf.io import OutputRefused
+
+    monkeypatch.setattr(files, "encode", lambda *a, **k: pytest.fail("encoded although the output is refused"))
+    with pytest.raises(OutputRefused, match="folder"):
+        tio.write(tio.read(SAMPLE), tmp_path)
+
+
+def test_a_damaged_document_is_read_back_before_the_rename(tmp_path: Path, monkeypatch):
+    """When the document holds damage the temp file is re-read and compared; a save that would read back
+    differently is refused and the old file kept.  An undamaged document is not re-read."""
+    from threedmf.io import WriteError
+
+    damaged = tmp_path / "m.3dmf"
+    damaged.write_bytes(b"3DMetafile ( 1 6 Normal toc> )\nReference ( abc )\nBox ( )\n")
+    doc = tio.read(damaged)
+    assert files.holds_damage(doc) and not files.holds_damage(tio.read(SAMPLE))
+    target = tmp_path / "out.3dmf"
+    target.write_bytes(b"original bytes")
+    tio.write(doc, target, encoding="text")  # faithful: passes its own check
+    assert first_difference(doc, tio.read(target)) is None
+    real_encode = files.encode
+
+    def lossy(d, encoding="binary", byteorder="big"):
+        chunks, notes = real_encode(d, encoding, byteorder)
+        return [b"".join(chunks).replace(b"Box ( )", b"")], notes  # an encoder defect that drops an object
+
+    monkeypatch.setattr(files, "encode", lossy)
+    target.write_bytes(b"original bytes")
+    with pytest.raises(WriteError, match="read back differently"):
+        tio.write(doc, target, encoding="text")
+    assert target.read_bytes() == b"original bytes"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.3dmf", "out.3dmf"]
+    monkeypatch.undo()
+    clean = tio.read(SAMPLE)
+    reads = []
+    monkeypatch.setattr(files, "read_file_bytes", lambda p: reads.append(p))
+    tio.write(clean, target, encoding="text")
+    assert reads == [], "an undamaged document is not re-read"
