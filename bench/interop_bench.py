@@ -6,7 +6,9 @@
    written as binary 3DMF.  Each export (GLB, glTF, OBJ, PLY, STL) runs in a fresh interpreter that reads
    the 3DMF, converts it in memory and writes the files; the conversion itself is timed inside the
    process (seconds and MB/s of output) and the peak resident size is the process's own.  The same-run
-   baseline writes the same arrays (points, normals, UVs, triangles) with plain numpy ``tofile``.
+   baseline writes the same arrays (points, normals, UVs, triangles) with plain numpy ``tofile``; a second
+   one writes the same bytes through the safe writer (fsync included, as every export does), and the scene
+   evaluation every exporter starts from is timed alone.
 2. Import of the GLB (and the other formats, where an importer exists) back to a 3DMF Document, next to
    reading the same arrays back with ``numpy.fromfile``.
 3. ``3dmf export`` of the whole corpus to GLB with ``--jobs 1`` and ``--jobs 2`` (wall time of the command,
@@ -111,6 +113,34 @@ _r = {{'seconds': time.perf_counter() - t, 'bytes': n}}
 """
 
 
+def baseline_safe_code(src: Path, out: Path) -> str:
+    """The same arrays through the project's safe writer (temporary file, fsync, rename), as exports are."""
+    return f"""
+import time, numpy as np
+from threedmf.io import read
+from threedmf.io.safe_write import safe_write
+doc = read({str(src)!r})
+m = doc.roots[0]
+arrays = [m['points'], m.children[0]['values'], m.children[1]['values'], m['triangles']]
+t = time.perf_counter()
+safe_write({str(out)!r} + '.safe', [np.ascontiguousarray(a).tobytes() for a in arrays])
+_r = {{'seconds': time.perf_counter() - t, 'bytes': sum(a.nbytes for a in arrays)}}
+"""
+
+
+def evaluate_code(src: Path) -> str:
+    """Scene evaluation alone: the part of every export that is not the format's own."""
+    return f"""
+import time
+from threedmf.io import read
+from threedmf.model.scene import evaluate
+doc = read({str(src)!r})
+t = time.perf_counter()
+scene = evaluate(doc)
+_r = {{'seconds': time.perf_counter() - t, 'bytes': sum(it.points.nbytes + it.cells.nbytes for it in scene.items)}}
+"""
+
+
 def import_code(path: Path) -> str:
     return f"""
 import time, os
@@ -165,6 +195,8 @@ def main() -> None:
         if want("export"):
             print("export (in memory + safe write; the 3DMF read is not timed):")
             print(line("baseline: numpy tofile", base_w))
+            print(line("baseline: same bytes, safe_write", run_child(baseline_safe_code(src, tmp / "raw"))))
+            print(line("scene evaluation alone", run_child(evaluate_code(src))))
             for fmt in ("glb", "gltf", "obj", "ply", "stl"):
                 out = tmp / fmt
                 out.mkdir()
