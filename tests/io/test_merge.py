@@ -108,7 +108,13 @@ def test_merge_carries_the_edits_and_keeps_every_other_object_byte_identical(tmp
     out = tmp_path / "merged.3dmf"
     from threedmf.editor.cli import main
 
-    assert main(["merge", str(src), str(edited), "-o", str(out)]) == 0
+    report = tmp_path / "merge.json"
+    assert main(["merge", str(src), str(edited), "-o", str(out), "--report", str(report)]) == 0
+    import json
+
+    data = json.loads(report.read_text())
+    assert data["status"] == "ok" and data["counts"] == {"objects": 2, "textures": 1} and data["losses"] == []
+    assert data["input"] == str(edited) and data["output"] == str(out)
     merged = read(out)
     before, after = _items(doc), _items(merged)
     # the changed objects carry the new data (UVs within float32 rounding of the v flip)
