@@ -230,8 +230,12 @@ def test_a_sparse_2_gb_file_after_a_valid_header_is_refused_without_memory(tmp_p
     with open(path, "wb") as fh:
         fh.write(_binary_boxes(1, 0))
         fh.truncate(2 << 30)  # sparse: no disk used
-    code = ("import resource, sys\nfrom threedmf import io\ntry:\n    io.read(sys.argv[1])\nexcept io.ThreeDMFError as e:\n"
-            "    print(e)\nprint(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n")
+    # VmHWM (this process's peak RSS; ru_maxrss would also count the forked pytest process before the exec)
+    code = ("import sys\nfrom threedmf import io\n"
+            "def peak():\n    for line in open('/proc/self/status'):\n        if line.startswith('VmHWM:'):\n"
+            "            return int(line.split()[1])\n    return 0\n"
+            "try:\n    io.read(sys.argv[1])\nexcept io.ThreeDMFError as e:\n"
+            "    print(e)\nprint(peak())\n")
     out = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=60)
     message, peak_kib = out.stdout.strip().splitlines()
     assert "follow the last object" in message
