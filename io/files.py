@@ -172,12 +172,32 @@ def open_input(path: str | os.PathLike) -> FileIO:
                                 Location(offset=0, line=1, column=1) if _looks_text(head) else Location(offset=0))
         if kind == "binary" and fst.st_size > LARGE_FILE:
             _check_binary_extent(fd, fst.st_size, head)
+        elif kind == "text" and fst.st_size > LARGE_FILE:
+            _check_text_extent(fd, fst.st_size)
         return FileIO(fd, "rb", closefd=True)
     except BaseException as exc:
         os.close(fd)
         if isinstance(exc, OSError):
             raise ThreeDMFError(f"{p}: cannot read ({exc.strerror or exc})") from None
         raise
+
+
+def _check_text_extent(fd: int, size: int) -> None:
+    """Refuse a big text file that turns into NUL bytes before its middle (a text header, then gigabytes of zeros).
+
+    A text metafile never holds a NUL byte (the writers put such strings in binary carriers), so past
+    :data:`LARGE_FILE` a NUL in the first half means more damage than text.  The first half is read in
+    16 MiB pieces with ``pread`` into memory that is dropped at once (no mapping, nothing kept)."""
+    pos, half, step = 0, size // 2, 16 << 20
+    while pos < half:
+        piece = os.pread(fd, min(step, half - pos), pos)
+        if not piece:
+            return
+        nul = piece.find(b"\0")
+        if nul >= 0:
+            raise ThreeDMFError(f"NUL bytes from offset {pos + nul:,} on, in a {size:,}-byte text file: more damage than "
+                                "text; not read", Location(offset=pos + nul))
+        pos += len(piece)
 
 
 def _refuse_special(p: Path, mode: int) -> None:

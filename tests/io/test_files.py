@@ -222,13 +222,26 @@ def test_a_big_binary_file_must_be_mostly_objects(tmp_path: Path, monkeypatch, b
         assert len(doc.roots) == boxes and len(doc.trailing) == trailing
 
 
-def test_a_sparse_2_gb_file_after_a_valid_header_is_refused_without_memory(tmp_path: Path):
+@pytest.mark.parametrize("text, refused", [(b"Box ( )\n" * 40 + b"\0" * 1000, True), (b"Box ( )\n" * 200 + b"\0" * 40, False)])
+def test_a_big_text_file_turning_into_nul_bytes_early_is_refused(tmp_path: Path, monkeypatch, text: bytes, refused: bool):
+    monkeypatch.setattr(files, "LARGE_FILE", 100)
+    path = tmp_path / "big.3dmf"
+    path.write_bytes(b"3DMetafile ( 1 6 Normal toc> )\n" + text)
+    if refused:
+        with pytest.raises(ThreeDMFError, match="NUL bytes"):
+            tio.read(path)
+    else:
+        assert sum(1 for n in tio.read(path).roots if n.type_name == "Box") == 200
+
+
+@pytest.mark.parametrize("header", ["binary", "text"])
+def test_a_sparse_2_gb_file_after_a_valid_header_is_refused_without_memory(tmp_path: Path, header: str):
     import subprocess
     import sys
 
     path = tmp_path / "zeros.3dmf"
     with open(path, "wb") as fh:
-        fh.write(_binary_boxes(1, 0))
+        fh.write(_binary_boxes(1, 0) if header == "binary" else b"3DMetafile ( 1 6 Normal toc> )\nBox ( )\n")
         fh.truncate(2 << 30)  # sparse: no disk used
     # VmHWM (this process's peak RSS; ru_maxrss would also count the forked pytest process before the exec)
     code = ("import sys\nfrom threedmf import io\n"
@@ -238,7 +251,7 @@ def test_a_sparse_2_gb_file_after_a_valid_header_is_refused_without_memory(tmp_p
             "    print(e)\nprint(peak())\n")
     out = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=60)
     message, peak_kib = out.stdout.strip().splitlines()
-    assert "follow the last object" in message
+    assert ("follow the last object" if header == "binary" else "NUL bytes from offset 39") in message, message
     assert int(peak_kib) < 300_000, f"peak {peak_kib} KiB: the file was read into memory"
 
 
