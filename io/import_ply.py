@@ -47,17 +47,20 @@ def import_ply(path: str, report: LossReport):
     have = {p[0] for p in vert.props}
     if not {"x", "y", "z"} <= have:
         raise InteropError(f"{name}: the vertex element has no x, y, z")
-    pts = np.column_stack([v["x"], v["y"], v["z"]]).astype(np.float64)
-    normals = np.column_stack([v["nx"], v["ny"], v["nz"]]) if {"nx", "ny", "nz"} <= have else None
+    def cols(*names: str) -> np.ndarray:  # each column to float64 on its own (PLY may mix types)
+        return np.column_stack([np.asarray(v[k], np.float64) for k in names])
+
+    pts = cols("x", "y", "z")
+    normals = cols("nx", "ny", "nz") if {"nx", "ny", "nz"} <= have else None
     colors = None
     if {"red", "green", "blue"} <= have:
-        c = np.column_stack([v["red"], v["green"], v["blue"]]).astype(np.float64)
+        c = cols("red", "green", "blue")
         kinds = {p[1] for p in vert.props if p[0] in ("red", "green", "blue")}
         colors = c / 255.0 if all(k[0] in "iu" for k in kinds) else c
     uvs = None
     for un, vn in _UV_NAMES:
         if {un, vn} <= have:
-            uvs = np.column_stack([v[un], v[vn]])
+            uvs = cols(un, vn)
             break
     counts, flat = tables["face"]
     if (counts < 3).any():
@@ -101,6 +104,12 @@ def _header(data: bytes, name: str) -> tuple[str, list[_Element], int]:
                 raise InteropError(f"{name}: property line {' '.join(parts)!r} not understood")
         else:
             raise InteropError(f"{name}: header line {' '.join(parts)[:80]!r} not understood")
+    for e in elements:
+        names = [p[0] for p in e.props]
+        if len(set(names)) != len(names):
+            raise InteropError(f"{name}: element {e.name!r} declares a property twice")
+    if len({e.name for e in elements}) != len(elements):
+        raise InteropError(f"{name}: an element is declared twice")
     if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
         raise InteropError(f"{name}: unknown PLY format {fmt!r}")
     return fmt, elements, body

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
+
 from ..model.document import Document
 from .interop import InteropError, LossReport
 
@@ -60,7 +62,8 @@ def import_file(path: str | os.PathLike) -> tuple[Document, LossReport]:
         raise InteropError(f"cannot import {name!r}: no such file")
     report = LossReport(input=path)
     try:
-        roots = importer(path, report)
+        with np.errstate(all="ignore"):  # NaN (even signalling) and huge values are data: validation reports them
+            roots = importer(path, report)
     except InteropError:
         raise
     except MemoryError:
