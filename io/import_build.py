@@ -28,6 +28,8 @@ NAME_ELEMENT = "Apple Computer, Inc.:NameElement"
 
 #: Largest mesh an import makes (points or triangles): beyond it the file is refused before allocating.
 MAX_ELEMENTS = 50_000_000
+#: Concave polygons with more corners than this are fanned, not ear-clipped (the clipper is O(k^3) Python).
+MAX_EAR_CLIP = 64
 
 
 @dataclass
@@ -178,3 +180,82 @@ def document(roots: list[Node], report: LossReport, source: str) -> Document:
     report.counts["triangles"] = int(sum(int(n.fields["numTriangles"]) for n in meshes))
     report.counts["textures"] = sum(1 for n in doc.nodes() if n.type is not None and n.type.name == "PixmapTexture")
     return doc
+
+
+def triangulate(points: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, int]:
+    """(t, 3) corner indices triangulating polygons given as consecutive corners, and how many were concave.
+
+    ``points`` holds every polygon's corners back to back (``counts`` corners each).  Convex polygons
+    (tested for all at once) are fanned; the few concave ones are ear-clipped one by one in the plane
+    of their Newell normal, so the triangles cover exactly the polygon's area.
+    """
+    counts = np.asarray(counts, np.int64)
+    ntri = np.maximum(counts - 2, 0)
+    first = np.cumsum(counts) - counts
+    base = np.repeat(first, ntri)
+    j = np.arange(int(ntri.sum())) - np.repeat(np.cumsum(ntri) - ntri, ntri)
+    tris = np.column_stack([base, base + j + 1, base + j + 2])
+    big = np.flatnonzero(counts > 3)
+    if not big.size:
+        return tris, 0
+    p = np.asarray(points, np.float64)
+    owner = np.repeat(np.arange(len(counts)), counts)
+    nxt = np.arange(len(p)) + 1
+    nxt[first + counts - 1] = first  # cyclic successor of each corner
+    with np.errstate(all="ignore"):
+        q = p[nxt]
+        terms = np.stack([(p[:, 1] - q[:, 1]) * (p[:, 2] + q[:, 2]), (p[:, 2] - q[:, 2]) * (p[:, 0] + q[:, 0]),
+                          (p[:, 0] - q[:, 0]) * (p[:, 1] + q[:, 1])], axis=1)
+        normal = np.stack([np.bincount(owner, terms[:, k], len(counts)) for k in range(3)], axis=1)
+        edge = q - p
+        turn = np.einsum("ij,ij->i", np.cross(edge, edge[nxt]), normal[owner])
+        scale = np.linalg.norm(edge, axis=1) * np.linalg.norm(edge[nxt], axis=1) * np.linalg.norm(normal[owner], axis=1)
+    concave = np.zeros(len(counts), bool)
+    np.logical_or.at(concave, owner, turn < -1e-12 * np.where(np.isfinite(scale), scale, 0))
+    concave &= counts > 3
+    bad = np.flatnonzero(concave)
+    if not bad.size:
+        return tris, 0
+    tri_start = np.cumsum(ntri) - ntri
+    for f in bad:  # only concave polygons, which are rare: clip ears one polygon at a time
+        if counts[f] > MAX_EAR_CLIP:
+            continue  # O(k^3) in Python: a huge concave polygon keeps its fan
+        local = _ear_clip(p[first[f]:first[f] + counts[f]], normal[f])
+        if local is not None:
+            tris[tri_start[f]:tri_start[f] + ntri[f]] = local + first[f]
+    return tris, int(bad.size)
+
+
+def _ear_clip(poly: np.ndarray, normal: np.ndarray) -> np.ndarray | None:
+    """Ear clipping of one simple polygon (k corners) in 3-D; None when it is not simple (keep the fan)."""
+    axis = int(np.argmax(np.abs(normal)))
+    uv = np.delete(poly, axis, axis=1)
+    if normal[axis] < 0:
+        uv = uv[:, ::-1]  # counter-clockwise as seen along the normal
+    remaining = list(range(len(poly)))
+    out: list[tuple[int, int, int]] = []
+
+    def cross(o, a, b) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    guard = 0
+    while len(remaining) > 3 and guard < 4 * len(poly) ** 2:
+        guard += 1
+        n = len(remaining)
+        for k in range(n):
+            i0, i1, i2 = remaining[k - 1], remaining[k], remaining[(k + 1) % n]
+            a, b, c = uv[i0], uv[i1], uv[i2]
+            if cross(a, b, c) <= 0:
+                continue  # reflex corner: not an ear
+            if any(cross(a, b, uv[m]) >= 0 and cross(b, c, uv[m]) >= 0 and cross(c, a, uv[m]) >= 0
+                   for m in remaining if m not in (i0, i1, i2)):
+                continue  # another corner inside
+            out.append((i0, i1, i2))
+            del remaining[k]
+            break
+        else:
+            return None
+    if len(remaining) != 3:
+        return None
+    out.append(tuple(remaining))  # type: ignore[arg-type]
+    return np.asarray(out, np.int64)

@@ -1,8 +1,8 @@
 """Wavefront OBJ (+ MTL and its textures) to 3DMF: one TriMesh per object/group and material.
 
 OBJ keeps separate index streams for positions, UVs and normals; a TriMesh has one, so each distinct
-(v, vt, vn) corner becomes one point.  Faces with more than three corners are fanned (exact for the
-convex faces OBJ writers produce; reported).  OBJ's ``vt`` has v = 0 at the image's bottom row, as
+(v, vt, vn) corner becomes one point.  Faces with more than three corners are triangulated (convex ones fanned,
+concave ones ear-clipped; reported).  OBJ's ``vt`` has v = 0 at the image's bottom row, as
 3DMF does, so UVs are taken as they are.  ``l`` and ``p`` elements are not imported (reported).
 """
 from __future__ import annotations
@@ -38,9 +38,10 @@ def import_obj(path: str, report: LossReport):
     name_of = _last_before(name_lines, face_lines)
     mtl_of = _last_before(mtl_lines, face_lines)
     corners, per_face = _faces(lines, is_f, len(pos), len(uv), len(nrm))
+    tris_corner, concave = build.triangulate(pos[corners[:, 0]], per_face)  # (t, 3) indices into corners
     if (per_face > 3).any():
-        report.add("polygons-triangulated", "", f"{int((per_face > 3).sum()):,} face(s) with more than 3 corners fanned into triangles")
-    tris_corner = _fan(per_face)  # (t, 3) indices into corners
+        report.add("polygons-triangulated", "", f"{int((per_face > 3).sum()):,} face(s) with more than 3 corners "
+                   f"triangulated ({concave:,} concave, ear-clipped)")
     face_of_tri = np.repeat(np.arange(len(per_face)), np.maximum(per_face - 2, 0))
     key = name_of[face_of_tri] * (len(mtl_lines) + 1) + (mtl_of[face_of_tri] + 1)
     keys, first = np.unique(key, return_index=True)
@@ -166,15 +167,6 @@ def _resolve(i: np.ndarray, before: np.ndarray, n: int, what: str, where: str, n
         bad = int(i[(out >= n) | ((out < 0) & (i != 0))][0])
         raise InteropError(f"{where}: face names {what} {bad}, but the file has {n}")
     return out
-
-
-def _fan(per_face: np.ndarray) -> np.ndarray:
-    """(t, 3) corner indices of the fan triangulation of faces with ``per_face`` corners each."""
-    ntri = np.maximum(per_face - 2, 0)
-    first = np.r_[0, np.cumsum(per_face)[:-1]]
-    base = np.repeat(first, ntri)
-    j = np.arange(int(ntri.sum())) - np.repeat(np.r_[0, np.cumsum(ntri)[:-1]], ntri)
-    return np.column_stack([base, base + j + 1, base + j + 2])
 
 
 def _materials(path: str, lines: Lines, report: LossReport) -> dict[str, build.Material]:

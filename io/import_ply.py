@@ -3,7 +3,8 @@
 A small reader of our own (numpy structured arrays) rather than a dependency: it must refuse a header
 that claims more elements than the file can hold *before* allocating, and say exactly what is wrong.
 Vertex properties used: x y z, nx ny nz, red green blue (uchar or float), u v / s t / texture_u texture_v.
-Faces: the first list property (vertex_indices / vertex_index); polygons are fanned into triangles.
+Faces: the first list property (vertex_indices / vertex_index); polygons are triangulated (convex ones
+fanned, concave ones ear-clipped).
 """
 from __future__ import annotations
 
@@ -65,11 +66,16 @@ def import_ply(path: str, report: LossReport):
     counts, flat = tables["face"]
     if (counts < 3).any():
         raise InteropError(f"{name}: face {int(np.flatnonzero(counts < 3)[0])} has {int(counts[counts < 3][0])} vertices")
-    if (counts > 3).any():
-        report.add("polygons-triangulated", "", f"{int((counts > 3).sum()):,} face(s) with more than 3 corners fanned into triangles")
-    from .import_obj import _fan
-
-    tris = flat[_fan(counts)] if (counts != 3).any() else flat.reshape(-1, 3)
+    if (counts != 3).any():
+        if flat.size and (flat.min() < 0 or flat.max() >= len(pts)):
+            raise InteropError(f"{name}: a face names vertex {int(flat.max() if flat.max() >= len(pts) else flat.min())}, "
+                               f"but there are {len(pts)} vertices")
+        local, concave = build.triangulate(pts[flat], counts)
+        tris = flat[local]
+        report.add("polygons-triangulated", "", f"{int((counts > 3).sum()):,} face(s) with more than 3 corners "
+                   f"triangulated ({concave:,} concave, ear-clipped)")
+    else:
+        tris = flat.reshape(-1, 3)
     return [build.trimesh(pts, tris, normals=normals, uvs=uvs, colors=colors, name=os.path.splitext(name)[0])]
 
 

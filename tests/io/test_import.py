@@ -190,6 +190,20 @@ def test_obj_groups_materials_quads_negative_indices(tmp_path: Path):
     assert names == [b"quad", b"tri"]
 
 
+def test_concave_faces_are_ear_clipped(tmp_path: Path):
+    # an arrow head: corner 3 is reflex, so a fan from corner 0 would cover area outside the face
+    (tmp_path / "c.obj").write_text("v 0 0 0\nv 4 0 0\nv 4 4 0\nv 2 1 0\nv 0 4 0\nv 10 0 0\nv 11 0 0\nv 11 1 0\nv 10 1 0\n"
+                                    "f 2 3 4 5 1\nf 6 7 8 9\n")
+    doc, report = import_path(tmp_path / "c.obj")
+    _check_validates(doc)
+    (mesh,) = _trimeshes(doc)
+    p = np.asarray(mesh["points"], np.float64)[np.asarray(mesh["triangles"], np.int64)]
+    signed = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])[:, 2] / 2
+    assert len(signed) == 5 and (signed > 0).all()  # every triangle keeps the face's winding
+    assert signed[:3].sum() == pytest.approx(16 - 6) and signed[3:].sum() == pytest.approx(1)  # exactly the areas
+    assert any("1 concave" in l.detail for l in report.losses)
+
+
 def _ply_vertices() -> tuple[np.ndarray, np.ndarray]:
     pts = np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0], [1, 2, 0]], np.float32)
     rgb = np.array([[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255], [0, 0, 0]], np.uint8)
@@ -355,7 +369,9 @@ def test_absurd_ply_count_is_refused_before_allocating(tmp_path: Path):
                 b"property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
                 + np.zeros(9, "<f4").tobytes() + b"\x03" + np.array([0, 1, 7], "<i4").tobytes(), "names vertex 7"),
     ("bad.gltf", b"{not json", "not a readable glTF"),
-    ("bad.glb", b"glTF\x02\0\0\0\xff\0\0\0", "not a readable glTF"),
+    ("bad.glb", b"glTF\x02\0\0\0\xff\0\0\0", "GLB header says 255 bytes"),
+    ("bad.glb", b"glTF\x01\0\0\0\x0c\0\0\0", "version 1"),
+    ("bad.glb", b"glTF\x02\0\0\0\x18\0\0\0\x04\0\0\0JSON{no}", "not a readable glTF"),
     ("bad.xyz", b"", "unknown extension"),
 ])
 def test_bad_input_is_one_line(name: str, data: bytes, match: str, tmp_path: Path):
