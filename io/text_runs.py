@@ -58,7 +58,7 @@ try:  # possessive (Python 3.11+): no backtracking state kept per object or per 
 except re.error:  # pragma: no cover - Python 3.10: plain quantifiers (runs are capped at MAX_RUN objects)
     _P = ""
 _BODY = rf"{_SEP}*{_P}(?:(?:{_NUM})(?=[ \t\r\n\f\v,)]){_SEP}*{_P})*{_P}"
-_BETWEEN = r"[\s,]*" + _P  # blanks the reader's skip() passes over (a comment ends the run: it may hold parentheses)
+_BETWEEN = r"[\s,]*" + _P  # blanks skip() passes over too (a comment ends the run: it may hold parentheses)
 
 
 class _FieldPlan:
@@ -167,7 +167,8 @@ def build_plan(name: str) -> Plan | None:
         return None
     word = re.escape(name)
     obj = rf"(?i:{word})[ \t\r\n\f\v]*{_P}\({_BODY}\)"
-    run_re = re.compile(rf"(?:{obj}{_BETWEEN}){{0,{MAX_RUN}}}{_P}")
+    # ASCII: the name matches its own spellings only, and the blanks are those both number parsers agree on
+    run_re = re.compile(rf"(?:{obj}{_BETWEEN}){{0,{MAX_RUN}}}{_P}", re.ASCII)
     return Plan(t, run_re, len(name), by_count)
 
 

@@ -8,6 +8,8 @@ bit, location and finding (with its line:column).
 """
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -17,7 +19,8 @@ from threedmf.io import read_bytes, text_reader, text_runs
 from threedmf.model import Node, UnknownNode
 
 HEADER = "3DMetafile ( 1 6 Normal toc> )\n"
-SETTINGS = settings(max_examples=60, deadline=None, database=None,
+SCALE = max(float(os.environ.get("THREEDMF_FUZZ_SCALE", "1")), 0.01)
+SETTINGS = settings(max_examples=max(1, int(60 * SCALE)), deadline=None, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
@@ -73,7 +76,7 @@ NAMES = ["Triangle", "Box", "Point", "Line", "DiffuseColor", "Translate", "Matri
 COUNTS = {"Triangle": 9, "Box": 12, "Point": 3, "Line": 6, "DiffuseColor": 3, "Translate": 3, "Matrix": 16,
           "Ellipsoid": 16, "Torus": 13, "Rotate": 2, "FillStyle": 1, "DisplayGroup": 0, "PointLight": 5,
           "AntiAliasStyle": 3, "Marker": 12, "Polygon": 7}
-SEPS = st.sampled_from([" ", "  ", "\n", "\t", ", ", "\r\n", " ,"])
+SEPS = st.sampled_from([" ", "  ", "\n", "\t", ", ", "\r\n", " ,", "\x0b", " \xa0", "\x85 ", "\x1c", "\x7f"])
 
 
 @st.composite
@@ -97,7 +100,7 @@ def object_file(draw) -> str:
         name = draw(st.sampled_from(NAMES))
         for _ in range(draw(st.integers(1, 30))):
             parts.append(draw(small_object(name if draw(st.integers(0, 7)) else draw(st.sampled_from(NAMES)))))
-            parts.append(draw(st.sampled_from(["\n", " ", "\n\n", ",", "\n# note (x)\n", "\t"])))
+            parts.append(draw(st.sampled_from(["\n", " ", "\n\n", ",", "\n# note (x)\n", "\t", "\xa0", "\r"])))
     if draw(st.booleans()):
         cut = draw(st.integers(len(HEADER), sum(map(len, parts))))
         return "".join(parts)[:cut]
