@@ -259,3 +259,46 @@ def _ear_clip(poly: np.ndarray, normal: np.ndarray) -> np.ndarray | None:
         return None
     out.append(tuple(remaining))  # type: ignore[arg-type]
     return np.asarray(out, np.int64)
+
+
+def weld(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first index of each distinct row, inverse) of an (n, k) array.
+
+    Integer rows (OBJ's v/vt/vn corners) come sorted, so points keep the file's ``v`` order; float rows
+    (STL corners) in the order they are first seen.
+
+    ``np.unique(axis=0)`` sorts rows as byte records, which costs seconds for the 3M corners of a
+    1M-triangle OBJ or STL; small integer rows are packed into one int64 key and float rows are
+    compared by their bit patterns with a lexsort instead.
+    """
+    rows = np.ascontiguousarray(rows)
+    n = len(rows)
+    if n == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    if rows.dtype.kind in "iu":
+        r = rows.astype(np.int64) - rows.min(axis=0).astype(np.int64)
+        span = r.max(axis=0) + 1
+        if float(np.prod(span.astype(np.float64))) < 2.0**62:
+            key = np.zeros(n, np.int64)
+            for k in range(rows.shape[1]):
+                key = key * int(span[k]) + r[:, k]
+            _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+            return first, inverse.reshape(-1)  # in row order: OBJ points keep the file's v order
+    bits = rows.view(np.uint32 if rows.dtype.itemsize == 4 else np.uint64).reshape(n, -1) if rows.dtype.kind == "f" \
+        else rows.reshape(n, -1)
+    order = np.lexsort(bits.T[::-1])
+    s = bits[order]
+    start = np.r_[True, np.any(s[1:] != s[:-1], axis=1)]
+    group = np.cumsum(start) - 1
+    inverse = np.empty(n, np.int64)
+    inverse[order] = group
+    first = order[np.flatnonzero(start)]  # lexsort is stable: the first row of each group in file order
+    return _first_seen(first, inverse)
+
+
+def _first_seen(first: np.ndarray, inverse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Renumber groups so that they come in the order their first rows appear."""
+    order = np.argsort(first, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return first[order], rank[inverse]

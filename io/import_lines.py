@@ -29,13 +29,11 @@ class Lines:
         nl = np.flatnonzero(buf == 10)
         self.ends = nl
         self.starts = np.r_[0, nl[:-1] + 1]
-        nonspace = np.flatnonzero(~_is_space(buf))
-        first = np.searchsorted(nonspace, self.starts)
-        first_pos = np.append(nonspace, len(buf))[first]
-        self.blank = first_pos >= self.ends
-        self.tok_start = np.where(self.blank, self.ends, first_pos)
-        space = np.flatnonzero(_is_space(buf))
-        self.tok_end = space[np.searchsorted(space, self.tok_start)]
+        space = _is_space(buf)  # LF counts as space, so every scan below stops at its line's end
+        moving = space & (buf != 10)  # skip an indent, but never past the line's LF
+        self.tok_start = _advance(moving, self.starts)
+        self.blank = self.tok_start >= self.ends
+        self.tok_end = _advance(~space, self.tok_start)
         self.tok_len = self.tok_end - self.tok_start
 
     def __len__(self) -> int:
@@ -61,14 +59,22 @@ class Lines:
         hi = self.ends[sel] + 1  # with its LF
         lengths = hi - lo
         offsets = np.cumsum(lengths) - lengths
-        index = np.repeat(lo - offsets, lengths) + np.arange(int(lengths.sum()))
-        return self.buf[index], offsets
+        if len(sel) == len(self.starts) and (lo == self.starts).all():
+            return self.buf, offsets  # every line, whole (ASCII PLY bodies): no copy
+        # one byte mask from +1/-1 marks (the ranges never overlap), then one boolean take
+        marks = np.zeros(len(self.buf) + 1, np.int8)
+        marks[lo] += 1
+        marks[hi] -= 1
+        inside = np.cumsum(marks[:-1], dtype=np.int8).view(bool)
+        return self.buf[inside], offsets
 
-    def numbers(self, mask: np.ndarray, slash: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    def numbers(self, mask: np.ndarray, slash: bool = False,
+                gathered: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """All numbers after the keyword of the selected lines (flat float64) and how many each line holds.
 
-        With ``slash``, ``/`` separates numbers too (OBJ face corners)."""
-        text, offsets = self.gather(mask)
+        With ``slash``, ``/`` separates numbers too (OBJ face corners); ``gathered`` is a
+        :meth:`gather` result to reuse."""
+        text, offsets = gathered if gathered is not None else self.gather(mask)
         if slash:
             text = text.copy()
             text[text == ord("/")] = 32
@@ -88,10 +94,29 @@ class Lines:
         return int(np.flatnonzero(mask)[max(k, 0)]) + 1
 
 
+def _advance(moving: np.ndarray, pos: np.ndarray, steps: int = 64) -> np.ndarray:
+    """From each position, the first byte not flagged ``moving`` (every scan ends at a line's LF, never flagged).
+
+    Indents and keywords are short, so a few vectorised steps settle almost every line; the rare
+    position still moving after ``steps`` steps is finished with a search of its own.
+    """
+    pos = pos.copy()
+    active = np.flatnonzero(moving[pos])
+    for _ in range(steps):
+        if not active.size:
+            return pos
+        pos[active] += 1
+        active = active[moving[pos[active]]]
+    for i in active:  # very long first tokens (names): one search each
+        hit = np.flatnonzero(~moving[pos[i]:])
+        pos[i] += int(hit[0])
+    return pos
+
+
 def token_counts(text: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     """Whitespace-separated tokens of each line of ``text`` (lines start at ``offsets``)."""
     if not len(offsets):
         return np.zeros(0, np.int64)
     sep = _is_space(text) | (text == ord(","))
     start = ~sep & np.r_[True, sep[:-1]]
-    return np.add.reduceat(start.astype(np.int64), offsets)
+    return np.add.reduceat(start, offsets, dtype=np.int64)

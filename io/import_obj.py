@@ -52,7 +52,9 @@ def import_obj(path: str, report: LossReport):
         has_vt = bool((used[:, 1] >= 0).all()) and len(uv)
         has_vn = bool((used[:, 2] >= 0).all()) and len(nrm)
         cols = [used[:, 0]] + ([used[:, 1]] if has_vt else []) + ([used[:, 2]] if has_vn else [])
-        uniq, inverse = np.unique(np.column_stack(cols), axis=0, return_inverse=True)
+        stacked = np.column_stack(cols)
+        first, inverse = build.weld(stacked)
+        uniq = stacked[first]
         vi = uniq[:, 0]
         name_idx, mtl_idx = int(k // (len(mtl_lines) + 1)), int(k % (len(mtl_lines) + 1)) - 1
         name = lines.rest(int(name_lines[name_idx])) if name_idx >= 0 else None
@@ -120,9 +122,10 @@ def _faces(lines: Lines, mask: np.ndarray, nv: int, nt: int, nn: int) -> tuple[n
     from .import_lines import token_counts
 
     per_face = token_counts(text, offsets)  # corners per line ("1/2/3" is one token)
-    slashes = np.add.reduceat((text == ord("/")).astype(np.int64), offsets)
-    doubles = np.add.reduceat(((text[:-1] == ord("/")) & (text[1:] == ord("/"))).astype(np.int64),
-                              np.minimum(offsets, len(text) - 2)) if len(text) > 1 else np.zeros(len(offsets), np.int64)
+    slash = text == ord("/")
+    slashes = np.add.reduceat(slash, offsets, dtype=np.int64)
+    doubles = np.add.reduceat(slash[:-1] & slash[1:], np.minimum(offsets, len(text) - 2), dtype=np.int64) \
+        if len(text) > 1 else np.zeros(len(offsets), np.int64)
     # format per line: 0 v, 1 v/vt, 2 v//vn, 3 v/vt/vn
     fmt = np.full(len(per_face), -1)
     fmt[slashes == 0] = 0
@@ -134,7 +137,7 @@ def _faces(lines: Lines, mask: np.ndarray, nv: int, nt: int, nn: int) -> tuple[n
     if bad.size:
         raise InteropError(f"{lines.what} line {int(face_line[bad[0]]) + 1}: a face needs 3 or more corners "
                            "written alike (v, v/vt, v//vn or v/vt/vn)")
-    values, counts = lines.numbers(mask, slash=True)
+    values, counts = lines.numbers(mask, slash=True, gathered=(text, offsets))
     slots = np.array([1, 2, 2, 3])[fmt]
     if (counts != per_face * slots).any():
         k = int(np.flatnonzero(counts != per_face * slots)[0])
@@ -149,13 +152,15 @@ def _faces(lines: Lines, mask: np.ndarray, nv: int, nt: int, nn: int) -> tuple[n
     v = idx[base]
     vt = np.where((f == 1) | (f == 3), idx[np.minimum(base + 1, len(idx) - 1)], 0)
     vn = np.where(f == 2, idx[np.minimum(base + 1, len(idx) - 1)], np.where(f == 3, idx[np.minimum(base + 2, len(idx) - 1)], 0))
-    # negative indices count back from the statements read so far
-    v_before = np.cumsum(lines.keyword(b"v"))[face_line][corner_line]
-    vt_before = np.cumsum(lines.keyword(b"vt"))[face_line][corner_line]
-    vn_before = np.cumsum(lines.keyword(b"vn"))[face_line][corner_line]
-    out = np.column_stack([_resolve(v, v_before, nv, "v", lines.what, True),
-                           _resolve(vt, vt_before, nt, "vt", lines.what, False),
-                           _resolve(vn, vn_before, nn, "vn", lines.what, False)])
+    def before(word: bytes, idx: np.ndarray) -> np.ndarray | int:
+        """Statements of ``word`` before each corner's face line: what a negative index counts back from."""
+        if not (idx < 0).any():
+            return 0
+        return np.cumsum(lines.keyword(word))[face_line][corner_line]
+
+    out = np.column_stack([_resolve(v, before(b"v", v), nv, "v", lines.what, True),
+                           _resolve(vt, before(b"vt", vt), nt, "vt", lines.what, False),
+                           _resolve(vn, before(b"vn", vn), nn, "vn", lines.what, False)])
     return out, per_face
 
 

@@ -1,7 +1,7 @@
 """STL (binary and ASCII) to one 3DMF TriMesh.
 
 STL stores every triangle's three corners on their own; equal corners are welded back into shared
-points (np.unique), which keeps every triangle and the bounds exactly.  Facet normals are not kept:
+points (bit-equal corners, first-seen order), which keeps every triangle and the bounds exactly.  Facet normals are not kept:
 the renderer derives the same flat normals from the triangles.
 """
 from __future__ import annotations
@@ -46,5 +46,9 @@ def import_stl(path: str, report: LossReport):
         corners = values.reshape(-1, 3)
     if not len(corners):
         raise InteropError(f"{name}: no triangles")
-    pts, inverse = np.unique(np.asarray(corners, np.float32), axis=0, return_inverse=True)
-    return [build.trimesh(pts, np.asarray(inverse).reshape(-1, 3), name=solid_name or os.path.splitext(name)[0])]
+    corners = np.asarray(corners, np.float32)
+    with np.errstate(all="ignore"):
+        corners = corners + np.float32(0)  # -0.0 -> 0.0, so equal corners have equal bits
+    first, inverse = build.weld(corners)
+    pts = corners[first]
+    return [build.trimesh(pts, inverse.reshape(-1, 3), name=solid_name or os.path.splitext(name)[0])]
