@@ -31,7 +31,7 @@ from threedmf.io import read, read_bytes, write_bytes
 from threedmf.io.interop import InteropError, export_document, import_path
 from threedmf.model import Document, new
 from threedmf.model.scene import evaluate
-from threedmf.model.scene.pixels import decode_image, encode_image
+from threedmf.model.scene.pixels import decode_image
 
 SCALE = max(float(os.environ.get("THREEDMF_FUZZ_SCALE", "1")), 0.01)
 FILES = {p.name: p for p in corpus_files()}
@@ -408,9 +408,8 @@ def test_missing_external_texture_is_a_loss(tmp_path: Path):
 # ----------------------------------------------------------------------------------------- fuzz
 
 def _seeds() -> dict[str, bytes]:
-    pts, rgb = _ply_vertices()
-    tmp = Path(tempfile.mkdtemp())
-    gltf = _gltf_doc(tmp).read_bytes()
+    with tempfile.TemporaryDirectory() as tmp:
+        gltf = _gltf_doc(Path(tmp)).read_bytes()
     glb = export_document(Document(roots=[new("Box")]), "glb", "b").files["b.glb"]
     ply = export_document(Document(roots=[new("Box")]), "ply", "b").files["b.ply"]
     ply_ascii = (b"ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"

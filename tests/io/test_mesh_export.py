@@ -7,7 +7,6 @@ in OBJ's (= 3DMF's) convention, names, colours, normals, textures, and the loss 
 from __future__ import annotations
 
 import io
-import os
 import re
 from pathlib import Path
 
