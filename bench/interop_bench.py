@@ -179,6 +179,20 @@ def batch_seconds(corpus: Path, jobs: int, out: Path) -> tuple[float, int]:
     return time.perf_counter() - t, done.returncode
 
 
+def batch_work_code(corpus: Path, jobs: int, out: Path) -> str:
+    """The batch without interpreter start-up and imports: plan + convert + write, timed inside."""
+    return f"""
+import time, os
+from threedmf.editor import batch
+batch._preload('glb')
+jobs = batch.plan([{str(corpus)!r}], {str(out)!r}, 'glb')
+os.makedirs({str(out)!r}, exist_ok=True)
+t = time.perf_counter()
+reports = batch.run(jobs, {jobs})
+_r = {{'seconds': time.perf_counter() - t, 'bytes': sum(os.path.getsize(r['output']) for r in reports if r['status'] == 'ok')}}
+"""
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scale", type=float, default=1.0, help="mesh size relative to 1M triangles")
@@ -222,6 +236,11 @@ def main() -> None:
             two, rc2 = batch_seconds(corpus, 2, tmp / "batch2")
             print(f"  --jobs 1  {one:7.2f} s  (exit {rc1})")
             print(f"  --jobs 2  {two:7.2f} s  (exit {rc2})  speed-up {one / two:.2f}x on {os.cpu_count()} core(s)")
+            w1 = run_child(batch_work_code(corpus, 1, tmp / "work1"))
+            w2 = run_child(batch_work_code(corpus, 2, tmp / "work2"))
+            if "error" not in w1 and "error" not in w2:
+                print(f"  conversion alone (no start-up/imports): --jobs 1 {w1['seconds']:.2f} s, --jobs 2 "
+                      f"{w2['seconds']:.2f} s, speed-up {w1['seconds'] / w2['seconds']:.2f}x")
 
 
 if __name__ == "__main__":

@@ -314,6 +314,26 @@ def _context():
     return multiprocessing.get_context("fork" if "fork" in methods else methods[0])
 
 
+def _preload(fmt: str) -> None:
+    """Import the reader and the exporter once in the parent: forked workers then start with them loaded
+    instead of each importing pygltflib, Pillow and the codecs again."""
+    import importlib
+
+    for name in ("threedmf.io", "threedmf.model.scene",
+                 "threedmf.io.gltf_export" if fmt in ("glb", "gltf") else "threedmf.io.mesh_export"):
+        try:
+            importlib.import_module(name)
+        except Exception:  # noqa: BLE001 - a missing exporter fails per file, with its own message
+            pass
+
+
+def _size(path: str) -> int:
+    try:
+        return os.path.getsize(path)
+    except OSError:
+        return 0
+
+
 def _kill_pool(pool: ProcessPoolExecutor) -> None:
     """Stop a pool at once, its running workers included (a timed-out file never ends by itself)."""
     for proc in list(getattr(pool, "_processes", {}).values()):
@@ -330,7 +350,8 @@ def run(jobs: list[Job], workers: int, timeout: float | None = DEFAULT_TIMEOUT,
 
     ``on_done(job, report)`` is called in the parent as each file finishes (for progress and summaries)."""
     results: dict[int, dict] = {}
-    queue: deque[int] = deque(range(len(jobs)))
+    queue: deque[int] = deque(sorted(range(len(jobs)), key=lambda i: -_size(jobs[i].input)))  # largest first:
+    # a big file started last would leave the other workers idle at the end
     suspects: deque[int] = deque()
 
     def finish(i: int, report: dict) -> None:
@@ -453,6 +474,7 @@ def export_command(inputs: list[str], out: str, fmt: str | None, jobs: int | Non
             stderr.write(f"3dmf: error: cannot create the folder {out}: {exc.strerror or exc}\n")
             return 1
     workers = min(jobs or os.cpu_count() or 1, len(planned))
+    _preload(planned[0].fmt)
     progress = Progress(len(planned), stderr)
 
     def on_done(job: Job, rep: dict) -> None:
