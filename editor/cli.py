@@ -105,7 +105,7 @@ def _add_interop_commands(sub) -> None:
     """``export``, ``import`` and ``merge``: 3DMF to and from glTF/GLB, OBJ, PLY and STL (issue 10)."""
     formats = ("glb", "gltf", "obj", "ply", "stl")
     s = sub.add_parser("export", help="convert 3DMF files to glTF/GLB, OBJ, PLY or STL (batch, in parallel, with a loss report)")
-    s.add_argument("inputs", nargs="+", metavar="IN", help="3DMF files, or folders (their .3dmf/.3dm files)")
+    s.add_argument("inputs", nargs="+", metavar="IN", help="3DMF files, or folders (every 3DMF file below: by extension or by its first bytes)")
     s.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="the output file (one input: its extension gives the format), or a folder (several inputs)")
     s.add_argument("--format", choices=formats, type=str.lower, default=None, help="required with several inputs")
