@@ -248,11 +248,10 @@ class TextReader:
                 self._label(group, label, start)
                 seq.begin(group, start)
                 continue
-            if label is None:
-                run = self.runs.read(name, start)
-                if run is not None:
-                    self._place_run(run, seq, outer_open + seq.open_groups)
-                    continue
+            run = self.runs.read(name, start)
+            if run is not None:
+                self._place_run(run, seq, outer_open + seq.open_groups)
+                continue
             node = self.read_object(name, key, start, here, outer_open + seq.open_groups)
             self._label(node, label, start)
             seq.add(node)
@@ -260,15 +259,19 @@ class TextReader:
 
     def _place_run(self, run: Run, seq: GroupSequence, open_groups: int) -> None:
         """Place a run's objects; those it could not decode are read one by one, as without runs."""
-        if None not in run.nodes:
+        labels = run.labels
+        if not labels and None not in run.nodes:
             seq.extend(run.nodes)
         else:
             for i, node in enumerate(run.nodes):
                 if node is None:
-                    loc, body = run.locs[i], run.bodies[i]
-                    name = self.text[loc:body - 1].rstrip()  # as spelled (only blanks lie between it and '(')
+                    body = run.bodies[i]
+                    name = self.text[run.names[i]:body - 1].rstrip()  # as spelled (only blanks lie between it and '(')
                     self.pos = body
-                    node = self.read_object(name, name.lower(), loc, seq.next_path(), open_groups)
+                    node = self.read_object(name, name.lower(), run.locs[i], seq.next_path(), open_groups)
+                label = labels.get(i)
+                if label is not None:
+                    self._label(node, label, run.locs[i])
                 seq.add(node)
         for nodes, arrays in run.stacked:
             self.stacked.setdefault(nodes[0].type.name, []).append((nodes, arrays))

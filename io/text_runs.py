@@ -58,7 +58,9 @@ try:  # possessive (Python 3.11+): no backtracking state kept per object or per 
 except re.error:  # pragma: no cover - Python 3.10: plain quantifiers (runs are capped at MAX_RUN objects)
     _P = ""
 _BODY = rf"{_SEP}*{_P}(?:(?:{_NUM})(?=[ \t\r\n\f\v,)]){_SEP}*{_P})*{_P}"
-_BETWEEN = r"[\s,]*" + _P  # blanks skip() passes over too (a comment ends the run: it may hold parentheses)
+_BETWEEN = r"(?:[\s,]+|#[^\r\n]*)*" + _P  # what skip() passes over (comments are blanked before parentheses are counted)
+_LABEL = r"(?:[A-Za-z0-9_.\-]+:[ \t\r\n\f\v]+)?" + _P  # one plain label word (odd labels end the run)
+_LABEL_B_RE = re.compile(rb"([A-Za-z0-9_.\-]+):")
 
 
 class _FieldPlan:
@@ -100,11 +102,14 @@ class Plan:
 class Run:
     """The objects of one run: decoded nodes, or None where the ordinary path must read the object."""
 
-    __slots__ = ("end", "locs", "bodies", "nodes", "stacked")
+    __slots__ = ("end", "locs", "names", "labels", "bodies", "nodes", "stacked")
 
-    def __init__(self, end: int, locs: list[int], bodies: list[int], nodes: list[Node | None]):
+    def __init__(self, end: int, locs: list[int], names: list[int], labels: dict[int, str], bodies: list[int],
+                 nodes: list[Node | None]):
         self.end = end  # just past the last object's ')'
-        self.locs = locs  # offset of each object's name
+        self.locs = locs  # offset of each object (its label, else its name), as the reader's heads give
+        self.names = names  # offset of each object's name
+        self.labels = labels  # object index -> its label
         self.bodies = bodies  # offset just after each object's '('
         self.nodes = nodes
         self.stacked: list[tuple[list[Node], dict[str, np.ndarray]]] = []  # decoded arrays, for validation
@@ -166,10 +171,22 @@ def build_plan(name: str) -> Plan | None:
     if not any(by_count.values()):
         return None
     word = re.escape(name)
-    obj = rf"(?i:{word})[ \t\r\n\f\v]*{_P}\({_BODY}\)"
+    obj = rf"{_LABEL}(?i:{word})[ \t\r\n\f\v]*{_P}\({_BODY}\)"
     # ASCII: the name matches its own spellings only, and the blanks are those both number parsers agree on
     run_re = re.compile(rf"(?:{obj}{_BETWEEN}){{0,{MAX_RUN}}}{_P}", re.ASCII)
     return Plan(t, run_re, len(name), by_count)
+
+
+def _blank_comments(buf: np.ndarray) -> None:
+    """Blank every ``#`` comment (to the line end) in ``buf``, in a few numpy passes."""
+    hashes = np.flatnonzero(buf == 35)
+    line_ends = np.flatnonzero((buf == 10) | (buf == 13))
+    at = np.searchsorted(line_ends, hashes)
+    ends = np.append(line_ends, len(buf))[at]
+    delta = np.zeros(len(buf) + 1, np.int32)
+    np.add.at(delta, hashes, 1)
+    np.add.at(delta, ends, -1)
+    buf[np.cumsum(delta[:-1]) > 0] = 32
 
 
 class RunReader:
@@ -182,7 +199,7 @@ class RunReader:
         self.no_run_until = -1  # objects before this offset were found not to start a run
 
     def read(self, name: str, start: int) -> Run | None:
-        """The run of objects named ``name`` starting at ``start`` (the first object's name), or None."""
+        """The run of objects named ``name`` starting at ``start`` (the first object's label or name), or None."""
         if start < self.no_run_until:
             return None
         key = name.lower()
@@ -193,26 +210,38 @@ class RunReader:
             return None
         m = plan.run_re.match(self.text, start)
         end = m.end()
-        count = self.text.count(")", start, end)  # the objects hold no other ')'
-        if count < MIN_RUN:
+        if self.text.count(")", start, end) < MIN_RUN:  # objects hold no other ')' (comments may: a guess)
             self.no_run_until = end
             return None
-        end = self.text.rindex(")", start, end) + 1
-        run = self._decode(plan, start, end, count)
+        run = self._decode(plan, start, end)
         if run is None:
             self.no_run_until = end
         return run
 
-    def _decode(self, plan: Plan, start: int, end: int, n: int) -> Run | None:
-        buf = np.frombuffer(self.data, np.uint8, end - start, start).copy()
+    def _decode(self, plan: Plan, start: int, end: int) -> Run | None:
+        data = self.data
+        buf = np.frombuffer(data, np.uint8, end - start, start).copy()
+        if data.find(b"#", start, end) >= 0:  # comments between objects (none inside: the pattern allows none)
+            _blank_comments(buf)
         opens = np.flatnonzero(buf == 40)
         closes = np.flatnonzero(buf == 41)
-        if not (len(opens) == len(closes) == n):
-            return None  # not the shape the pattern promises: leave it to the ordinary path
+        n = len(closes)
+        if len(opens) != n or n < MIN_RUN:
+            return None  # not the shape the pattern promises, or too short: leave it to the ordinary path
         # each name ends at the last byte before its '(' that is not a blank (only blanks lie between them)
         solid = np.flatnonzero((buf > 32) & (buf != 40))
-        locs_arr = solid[np.searchsorted(solid, opens) - 1] + (start + 1 - plan.name_length)
-        locs = locs_arr.tolist()
+        names = (solid[np.searchsorted(solid, opens) - 1] + (start + 1 - plan.name_length)).tolist()
+        locs = names
+        labels: dict[int, str] = {}
+        if data.find(b":", start, end) >= 0:  # labels: the only ':' outside comments
+            found = [(m.start(), m.group(1)) for m in _LABEL_B_RE.finditer(buf.tobytes())]
+            if found:
+                locs = list(names)
+                owners = np.searchsorted(opens, [at for at, _ in found]).tolist()  # the object whose '(' follows
+                for i, (at, label) in zip(owners, found):
+                    labels[i] = label.decode("latin-1")
+                    locs[i] = start + at
+        end = start + int(closes[-1]) + 1
         delta = np.zeros(len(buf) + 1, np.int8)
         delta[opens + 1] = 1
         delta[closes] -= 1
@@ -229,7 +258,7 @@ class RunReader:
             return None
         first = np.concatenate(([0], np.cumsum(counts)[:-1]))
         nodes: list[Node | None] = [None] * n
-        run = Run(end, locs, (opens + start + 1).tolist(), nodes)
+        run = Run(end, locs, names, labels, (opens + start + 1).tolist(), nodes)
         t = plan.type
         for count in np.unique(counts).tolist():
             lp = plan.by_count.get(count)

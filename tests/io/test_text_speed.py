@@ -137,6 +137,12 @@ def _triangles(n: int, bad_every: int = 0) -> str:
     HEADER + "Container ( Triangle ( 0 0 0 1 0 0 0 1 0 )\n" + "DiffuseColor ( 1 0 0 )\n" * 20 + ")\n",
     HEADER + "FillStyle ( 0 )\n" * 10 + "FillStyle ( 4294967296 )\n" + "FillStyle ( 1.5 )\n" + "FillStyle ( 2 )\n" * 10,
     HEADER + "Translate ( 1 2 3 )\n" * 10 + "Translate ( 1 2 3e39 )\n" + "Translate ( 1 2 1e999 )\n" * 9,
+    # labels (a TOC and a Reference resolve through them; a label defined twice is a finding) and comments
+    HEADER + "".join(f"t{i}: Point ( {i} 0 0 )\n" for i in range(30)) + "t3: Point ( 1 1 1 )\nReference ( 1 )\n"
+    "toc: TableOfContents ( next> 3 0 1 16 1 1 t7> )\n",
+    HEADER + "Box ( ) # ) ( x: y # z\n" * 20 + "Box ( )#\r" * 10 + "Box ( 1 0 0 0 1 0 0 0 1 0 0 0 ) # (\r\n" * 10,
+    HEADER + "a,b: Box ( )\n" * 10 + "a: b: Box ( )\n" * 10 + "-1: Box ( )\n" * 10 + "a:Box ( )\n" * 10
+    + "x.y-z_0: Box ( )\n" * 10 + "l: \n Box\n( )\n" * 10,
 ])
 def test_runs_match_the_one_by_one_path_on_typical_files(text):
     with_runs, without = _read_both(text)
