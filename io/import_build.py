@@ -7,14 +7,14 @@ cannot produce an object that the editor would refuse to put there.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..model.catalogue_data import ATTRIBUTE_ARRAY_TYPES
 from ..model.document import Document
 from ..model.findings import Finding
-from ..model.node import Node, new
+from ..model.node import Node, Ref, new
 from ..model.paths import format_path
 from ..model.rules import refusal_in
 from ..model.scene.pixels import encode_image
@@ -44,6 +44,8 @@ class Material:
     texture: np.ndarray | None = None  # (h, w, 3 or 4) uint8, top row first
     wrap: tuple[int, int] = (0, 0)  # Shader boundaries: Wrap 0, Clamp 1, Mirror 2
     uv_transform: np.ndarray | None = None  # 3x3 ShaderUVTransform (row vectors, 3DMF uv space)
+    #: the TextureShader made for this material's first mesh; later meshes refer to it (one texture in the file)
+    shader: Node | None = field(default=None, repr=False, compare=False)
 
     def is_empty(self) -> bool:
         return all(v is None for v in (self.diffuse, self.specular, self.specular_control, self.emissive,
@@ -103,7 +105,11 @@ def attribute_set(mat: Material | None) -> Node | None:
     if mat.emissive is not None and any(_rgb(mat.emissive)):
         add_child(aset, new("Quesa:EmissiveColor", emissiveColor=_rgb(mat.emissive)))
     if mat.texture is not None:
-        add_child(aset, texture_shader(mat.texture, mat.wrap, mat.uv_transform))
+        if mat.shader is None:
+            mat.shader = texture_shader(mat.texture, mat.wrap, mat.uv_transform)
+            add_child(aset, mat.shader)
+        else:  # a Reference: the image is stored once however many meshes use the material
+            add_child(aset, Ref(mat.shader))
     return aset
 
 

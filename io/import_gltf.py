@@ -186,6 +186,8 @@ class _Reader:
             out.diffuse = (float(factor[0]), float(factor[1]), float(factor[2]))
             out.opacity = float(factor[3]) if m.alphaMode == "BLEND" else None
         ext = m.extensions or {}
+        if isinstance(ext, dict) and "KHR_materials_unlit" in ext:
+            self.report.add("unlit-dropped", "", f"material {i}: KHR_materials_unlit imported as a lit material")
         spec = ext.get("KHR_materials_specular") if isinstance(ext, dict) else None
         if isinstance(spec, dict):
             col = spec.get("specularColorFactor", [1.0, 1.0, 1.0])
@@ -290,6 +292,8 @@ class _Reader:
             self.report.add("skin-dropped", path, f"node {i}: skinning not imported")
         if nd.camera is not None:
             self.report.add("camera-dropped", path, f"node {i}: camera not imported")
+        if isinstance(nd.extensions, dict) and "KHR_lights_punctual" in nd.extensions:
+            self.report.add("light-dropped", path, f"node {i}: KHR_lights_punctual light not imported")
         kids = []
         for c in nd.children or []:
             kids.extend(self.node(int(c), depth + 1, seen | {i}))
