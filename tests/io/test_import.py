@@ -103,6 +103,9 @@ def test_corpus_glb_round_trip(name: str, tmp_path: Path):
     meshes = _trimeshes(doc)
     assert {np.asarray(m["points"], np.float32).tobytes() for m in meshes} == glb
     assert report.counts["triangles"] == result.report.counts["triangles"]
+    # each glTF image is stored once, however many meshes use it (References to its TextureShader)
+    gl_json = json.loads(result.files["model.glb"][20:20 + struct.unpack_from("<I", result.files["model.glb"], 12)[0]])
+    assert report.counts["textures"] <= len(gl_json.get("images", []))
     # what the renderer draws: the same triangles, UVs, colours and textures
     before, after = _tri_items(evaluate(original)), _tri_items(evaluate(doc))
     assert len(before) == len(after)
