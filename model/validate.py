@@ -356,30 +356,41 @@ def _batch_triangles(nodes: list[Node], deep: bool, stacked: list) -> Iterator[t
 
 
 def _batch_triples(nodes: list[Node], deep: bool, stacked: list) -> Iterator[tuple[Node, str, str]]:
-    """Types whose first check is three independent vectors (Box, Ellipsoid, ...): 125,000 of them in one pass.
+    """Types whose first check is three independent vectors (Box, Ellipsoid, ...): 125,000 of them in a few passes.
 
+    Nodes are taken a few thousand at a time, so the temporary arrays stay small next to the nodes.
     The other checks of the type still run per node, after it (the order check_node gives them).
     """
     checks = CHECKS[nodes[0].type.name]
     names, what = checks[0].triple
-    rest = checks[1:]
-    try:
-        rows = [[node.fields.get(n) for n in names] for node in nodes]
-        have = [i for i, row in enumerate(rows) if not any(v is None for v in row)]
-        v = np.array([rows[i] for i in have], np.float64).reshape(len(have), 3, 3)
-    except (TypeError, ValueError):  # odd values somewhere: each node on its own says which
+    for lo in range(0, len(nodes), _TRIPLE_CHUNK):
+        part = nodes[lo:lo + _TRIPLE_CHUNK]
+        try:
+            rows = [[node.fields.get(n) for n in names] for node in part]
+            have = [i for i, row in enumerate(rows) if not any(v is None for v in row)]
+            v = np.array([rows[i] for i in have], np.float64).reshape(len(have), 3, 3)
+        except (TypeError, ValueError):  # odd values somewhere: each node on its own says which
+            for node in part:
+                yield from _checked(checks[0], node, deep)
+            continue
+        for k in np.flatnonzero(_no_span(v)).tolist():
+            node = part[have[k]]
+            yield node, "warning", f"{node.type_name} is degenerate: its {what} do not span 3-D space"
+    for check in checks[1:]:
         for node in nodes:
-            yield from ((node, severity, message) for severity, message in check_node(node, deep))
-        return
-    for k in np.flatnonzero(_no_span(v)).tolist():
-        node = nodes[have[k]]
-        yield node, "warning", f"{node.type_name} is degenerate: its {what} do not span 3-D space"
-    for node in nodes if rest else ():
-        for check in rest:
-            try:
-                yield from ((node, severity, message) for severity, message in check(node, deep))
-            except (TypeError, ValueError, IndexError, KeyError) as exc:
-                yield node, "warning", f"{node.type_name} could not be checked ({exc})"
+            yield from _checked(check, node, deep)
+
+
+_TRIPLE_CHUNK = 4096
+
+
+def _checked(check: Check, node: Node, deep: bool) -> Iterator[tuple[Node, str, str]]:
+    """One check of one node, as check_node runs it (odd values are reported, never raised)."""
+    try:
+        for severity, message in check(node, deep):
+            yield node, severity, message
+    except (TypeError, ValueError, IndexError, KeyError) as exc:
+        yield node, "warning", f"{node.type_name} could not be checked ({exc})"
 
 
 BATCH_CHECKS = {"Triangle": _batch_triangles}
