@@ -364,22 +364,34 @@ def run(jobs: list[Job], workers: int, timeout: float | None = DEFAULT_TIMEOUT,
                 "losses": [], "error": error}
 
     def stage(pending: deque[int], width: int, isolated: bool) -> None:
+        # ``width`` files run and up to ``width`` more wait in the pool's queue, so a worker that finishes
+        # starts its next file at once.  The pool starts files in submission order, so the first ``width``
+        # unfinished ones are the running ones: a file's clock starts when it becomes one of them.
+        depth = 1 if isolated else 2 * width
         while pending:
             pool = ProcessPoolExecutor(max_workers=width, mp_context=_context())
-            running: dict[Future, tuple[int, float]] = {}
+            flight: dict[Future, list] = {}  # submission order: [job index, start time or None]
             broken = False
+
+            def clock() -> None:
+                now = time.monotonic()
+                for entry in list(flight.values())[:width]:
+                    if entry[1] is None:
+                        entry[1] = now
+
             try:
-                while (pending or running) and not broken:
-                    while pending and len(running) < width:
+                while (pending or flight) and not broken:
+                    while pending and len(flight) < depth:
                         i = pending.popleft()
-                        running[pool.submit(worker, jobs[i])] = (i, time.monotonic())
+                        flight[pool.submit(worker, jobs[i])] = [i, None]
+                    clock()
                     wait_for = None
-                    if timeout is not None:
-                        first = min(start for _, start in running.values())
-                        wait_for = max(0.0, first + timeout - time.monotonic())
-                    done, _ = wait(list(running), timeout=wait_for, return_when=FIRST_COMPLETED)
+                    started = [e[1] for e in flight.values() if e[1] is not None]
+                    if timeout is not None and started:
+                        wait_for = max(0.0, min(started) + timeout - time.monotonic())
+                    done, _ = wait(list(flight), timeout=wait_for, return_when=FIRST_COMPLETED)
                     for fut in done:
-                        i, _start = running.pop(fut)
+                        i, began = flight.pop(fut)
                         try:
                             finish(i, fut.result())
                         except BrokenProcessPool:
@@ -390,21 +402,24 @@ def run(jobs: list[Job], workers: int, timeout: float | None = DEFAULT_TIMEOUT,
                                 suspects.append(i)
                         except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be pickled
                             finish(i, failed(i, f"internal error ({type(exc).__name__}: {_one_line(exc)})"))
-                    if broken:  # every other file in flight is suspect too (or, isolated, just retried)
-                        for fut, (i, _start) in running.items():
-                            (pending if isolated else suspects).append(i)
-                        running.clear()
+                    if broken:  # the files that were running are suspect too; the queued ones never started
+                        for i, began in reversed(list(flight.values())):
+                            if began is not None and not isolated:
+                                suspects.append(i)
+                            else:
+                                pending.appendleft(i)
+                        flight.clear()
                         break
                     if timeout is not None and not done:
                         now = time.monotonic()
-                        late = [f for f, (_, start) in running.items() if now - start >= timeout]
+                        late = [f for f, (_, began) in flight.items() if began is not None and now - began >= timeout]
                         if late:
                             for fut in late:
-                                i, _start = running.pop(fut)
+                                i, _began = flight.pop(fut)
                                 finish(i, failed(i, f"timed out after {timeout:g} s"))
-                            for fut, (i, _start) in running.items():  # innocent: run them again
+                            for i, _began in reversed(list(flight.values())):  # innocent: run them again
                                 pending.appendleft(i)
-                            running.clear()
+                            flight.clear()
                             broken = True  # the pool must go: its workers are busy with the late files
             except BaseException:  # Ctrl-C: stop the workers now (their safe writes remove their temporary files)
                 _kill_pool(pool)
