@@ -10,6 +10,15 @@ CORPUS="${THREEDMF_CORPUS:-../shared/corpus}"
 if [ -f "$CORPUS/jwwalker_Quesa__quesa.3dmf" ]; then
     "$CLI" render "$CORPUS/jwwalker_Quesa__quesa.3dmf" -o docs/images/quesa-logo.png --size 320x320 --aa
 fi
+# The same scene exported to GLB and imported back (README: interchange), both from the iso view
+if [ -f "$CORPUS/jwwalker_Quesa__quesa.3dmf" ]; then
+    TMP="$(mktemp -d)"
+    "$CLI" render "$CORPUS/jwwalker_Quesa__quesa.3dmf" -o docs/images/quesa-iso.png --size 320x320 --aa --view iso
+    "$CLI" export "$CORPUS/jwwalker_Quesa__quesa.3dmf" -o "$TMP/quesa.glb"
+    "$CLI" import "$TMP/quesa.glb" -o "$TMP/quesa-back.3dmf"
+    "$CLI" render "$TMP/quesa-back.3dmf" -o docs/images/quesa-glb-roundtrip.png --size 320x320 --aa --view iso
+    rm -rf "$TMP"
+fi
 # The editor window on the same scene (needs an X display: a virtual one when xvfb-run is installed)
 if [ -f "$CORPUS/jwwalker_Quesa__quesa.3dmf" ]; then
     RUN=()
