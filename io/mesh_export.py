@@ -23,6 +23,8 @@ from ..model.node import Node, Ref
 from ..model.paths import format_path
 from ..model.scene import DrawItem, Scene, evaluate
 from ..model.scene.pixels import PixelError, decode_image
+from .gltf_export import CREASE_ANGLE, _smooth_normals
+from .gltf_export import crease_normals as _shared_crease_normals
 from .interop import ExportResult, InteropError, LossReport
 from .numtext import format_numbers
 from .png import encode_png
@@ -30,7 +32,7 @@ from .png import encode_png
 __all__ = ["export_mesh", "export_obj", "export_ply", "export_stl", "object_name", "crease_normals"]
 
 #: The renderer's crease angle (widgets/scene_vtk.py): edges sharper than this stay creased.
-CREASE_DEGREES = 40.0
+CREASE_DEGREES = CREASE_ANGLE
 #: Geometry types drawn through a tessellation whose density the target format cannot keep.
 _TESSELLATED = {"NURBPatch", "NURBCurve", "Box", "Cone", "Cylinder", "Disk", "Ellipse", "Ellipsoid", "Torus"}
 
@@ -111,51 +113,18 @@ def _name_element(node: Node) -> str | None:
 def crease_normals(points: np.ndarray, cells: np.ndarray, degrees: float = CREASE_DEGREES) -> np.ndarray:
     """(m, 3, 3) corner normals as the renderer shades a mesh without normals of its own.
 
-    Each corner averages the (area-weighted) normals of the triangles around its vertex that lie
-    within ``degrees`` of its own triangle, so a Box keeps flat faces and a sphere is smooth.
-    Vectorised over the (corner, neighbouring triangle) pairs.
+    The one crease rule of the exporters (:func:`threedmf.io.gltf_export.crease_normals`, linear in
+    the smooth parts), given per corner because OBJ and PLY index normals per corner; where the
+    creased vertices are too dense to compare, the smooth vertex normals are used, as glTF does.
     """
-    p = np.asarray(points, np.float64)
-    t = np.asarray(cells, np.int64)
-    m = len(t)
-    if m == 0:
+    t = np.asarray(cells, np.int64).reshape(-1, 3)
+    if len(t) == 0:
         return np.zeros((0, 3, 3))
-    with np.errstate(all="ignore"):
-        fn = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
-        length = np.linalg.norm(fn, axis=1)
-        unit = fn / np.where(length == 0, 1.0, length)[:, None]
-    corner_vertex = t.reshape(-1)
-    corner_face = np.repeat(np.arange(m), 3)
-    order = np.argsort(corner_vertex, kind="stable")
-    sv = corner_vertex[order]
-    starts = np.flatnonzero(np.r_[True, sv[1:] != sv[:-1]])
-    sizes = np.diff(np.r_[starts, len(sv)])
-    group_of = np.repeat(np.arange(len(starts)), sizes)  # group of each sorted corner
-    # pairs: each sorted corner with every corner of its group
-    reps = sizes[group_of]
-    left = np.repeat(np.arange(len(sv)), reps)
-    within = np.arange(len(left)) - np.repeat(np.cumsum(reps) - reps, reps)
-    right = starts[group_of[left]] + within
-    fa, fb = corner_face[order[left]], corner_face[order[right]]
-    keep = np.einsum("ij,ij->i", unit[fa], unit[fb]) >= np.cos(np.radians(degrees)) - 1e-9
-    keep |= fa == fb
-    keep |= length[fa] == 0  # a triangle with no area takes the smooth normal of its vertex
-    acc = np.zeros((len(sv), 3))
-    np.add.at(acc, left[keep], fn[fb[keep]])
-    with np.errstate(all="ignore"):
-        norm = np.linalg.norm(acc, axis=1)
-        acc = acc / np.where(norm == 0, 1.0, norm)[:, None]
-    acc[norm == 0] = unit[corner_face[order]][norm == 0]
-    out = np.empty((len(sv), 3))
-    out[order] = acc
-    out = out.reshape(m, 3, 3)
-    zero = ~np.any(out, axis=2)
-    if zero.any():  # a vertex only degenerate triangles use: the mean of its triangle's other corners
-        mean = out.sum(axis=1)
-        with np.errstate(all="ignore"):
-            mean /= np.where(np.linalg.norm(mean, axis=1) == 0, 1.0, np.linalg.norm(mean, axis=1))[:, None]
-        out[zero] = np.broadcast_to(mean[:, None, :], out.shape)[zero]
-    return out
+    split = _shared_crease_normals(points, t, degrees)
+    if split is None:
+        return _smooth_normals(np.asarray(points, np.float64), t)[t]
+    _, normals, triangles = split
+    return np.asarray(normals, np.float64)[triangles]
 
 
 def _prepare(doc: Document, report: LossReport, want_normals: bool) -> tuple[Scene, list[_Mesh], list[DrawItem]]:
