@@ -485,3 +485,6 @@ def rule_table(profile: Profile = POMME) -> list[dict[str, str]]:
 
 __all__ = ["Rule", "Profile", "POMME", "PROFILES", "CHECK_HOOKS", "ModelInfo", "check", "refuses", "models",
            "rule_table", "walk"]
+
+# The skeleton check (model/skeleton.py) appends its hook to CHECK_HOOKS when imported.
+from . import skeleton as _skeleton  # noqa: E402,F401  (after CHECK_HOOKS exists: skeleton imports this module)
