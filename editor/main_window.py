@@ -24,6 +24,7 @@ from threedmf.widgets.hit_list import HitList
 from threedmf.widgets.object_tree import ObjectTree
 from threedmf.widgets.property_panel import PropertyPanel
 from threedmf.widgets.scene_view import SceneView
+from threedmf.widgets.texture_workbench import TextureWorkbench
 
 from . import actions as menus
 from .autosave import Autosave
@@ -68,6 +69,7 @@ class MainWindow(QMainWindow):
         self.hit_list = HitList(self.session)
         self.scene_view.picking.hits_changed.connect(self.hit_list.set_hits)
         self.console = Console(self.session, self)
+        self.texture_workbench = TextureWorkbench(self.session)  # the Texture dock (issue 11: game textures)
         self._docks: list[QDockWidget] = []
         left, right, bottom = (Qt.DockWidgetArea.LeftDockWidgetArea, Qt.DockWidgetArea.RightDockWidgetArea,
                                Qt.DockWidgetArea.BottomDockWidgetArea)
@@ -75,6 +77,8 @@ class MainWindow(QMainWindow):
         props = self._dock("Properties", self.property_panel, right)
         history = self._dock("History", self.undo_view, right)
         self.splitDockWidget(props, history, Qt.Orientation.Vertical)
+        self.tabifyDockWidget(history, self._dock("Texture", self.texture_workbench, right))
+        history.raise_()
         findings = self._dock("Findings", self.findings, bottom)
         console = self._dock("Console", self.console, bottom)
         hits = self._dock("Hits", self.hit_list, bottom)
@@ -93,6 +97,7 @@ class MainWindow(QMainWindow):
         self.statusBar().addPermanentWidget(self.progress)
         # bound methods, not lambdas: Qt drops the connections when the window goes
         self.session.refused.connect(self.show_status)
+        self.session.selection_changed.connect(self._show_texture_dock)
         self.file_ops.message.connect(self.show_status)
         self.interop.message.connect(self.show_status)
         self.autosave.failed.connect(self.show_status)
@@ -130,6 +135,13 @@ class MainWindow(QMainWindow):
         self.restoreState(self._default_state)
         for dock in self._docks:
             dock.show()
+
+    def _show_texture_dock(self, *_changed) -> None:
+        """A selected texture (or an object with one) brings the Texture dock to the front."""
+        dock = self.dock("textureWorkbench")
+        if dock is not None and self.texture_workbench.path is not None:
+            dock.show()
+            dock.raise_()
 
     def show_status(self, text: str) -> None:
         self.statusBar().showMessage(text, 8000)
