@@ -54,14 +54,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("info", help="header, encoding, object counts, bounds and findings of a file")
     s.add_argument("file")
+    s.add_argument("--json", action="store_true", help="one JSON object (schema 3dmf-info/1, see editor/cli_json.py)")
 
     s = sub.add_parser("tree", help="the object tree, indented")
     s.add_argument("file")
     s.add_argument("--depth", type=_non_negative, default=None, metavar="N", help="show N levels below the top (0 = top level only)")
+    s.add_argument("--json", action="store_true", help="one JSON object (schema 3dmf-tree/1, see editor/cli_json.py)")
 
     s = sub.add_parser("validate", help="report findings as FILE:LINE:COL: severity: message (exit 1 on errors)")
     s.add_argument("files", nargs="+", metavar="FILE")
     s.add_argument("--quiet", "-q", action="store_true", help="report errors only")
+    s.add_argument("--target", choices=sorted(_target_names()), default=None,
+                   help="check what a game's loader accepts instead (exit 1 when it would refuse a file)")
+    s.add_argument("--json", action="store_true",
+                   help="one JSON object for all files (schema 3dmf-validate/1, see editor/cli_json.py)")
 
     s = sub.add_parser("convert", help="write a file as text or binary 3DMF (atomically; the input is never touched)")
     s.add_argument("input", metavar="IN")
@@ -126,6 +132,12 @@ def _add_interop_commands(sub) -> None:
     s.add_argument("edited", metavar="EDITED.glb")
     s.add_argument("-o", "--output", required=True, metavar="OUT.3dmf")
     s.add_argument("--report", default=None, metavar="REPORT.json", help="write what was merged and what was not as JSON")
+
+
+def _target_names() -> list[str]:
+    from threedmf.model.targets import PROFILES
+
+    return list(PROFILES)
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -265,6 +277,12 @@ def cmd_info(args) -> int:
     from threedmf.model.summary import document_bounds
 
     size = os.path.getsize(args.file)
+    if getattr(args, "json", False):
+        from threedmf.editor.cli_json import info_json
+
+        scene = _evaluate(doc, args.file)
+        print(json.dumps(info_json(doc, args.file, size, scene)), flush=True)
+        return EXIT_ERRORS if _error_findings(doc) or scene is None else EXIT_OK
     out = [f"file:      {args.file} ({size:,} bytes)",
            f"encoding:  {doc.encoding}" + (f", {doc.byteorder}-endian" if doc.encoding == "binary" else ""),
            f"version:   {doc.version[0]}.{doc.version[1]}",
@@ -315,6 +333,11 @@ def cmd_tree(args) -> int:
     from threedmf.model.paths import parse_step
     from threedmf.model.summary import describe
 
+    if getattr(args, "json", False):
+        from threedmf.editor.cli_json import tree_json
+
+        print(json.dumps(tree_json(doc, args.file, args.depth)), flush=True)
+        return EXIT_OK
     lines = []
     for path, node in doc.walk():
         depth = len(path) - 1
@@ -338,13 +361,36 @@ def cmd_validate(args) -> int:
     from threedmf.model.paths import format_path
     from threedmf.model.validate import validate
 
+    from threedmf.editor import cli_json
+
+    target = getattr(args, "target", None)
+    as_json = getattr(args, "json", False)
+    entries = []
     any_errors = False
     for path in args.files:
         try:
             doc = read(path)
         except ThreeDMFError as exc:
-            print(exc.as_finding().format(path))
+            if as_json:
+                entries.append(cli_json.validate_entry(path, None, [(exc.as_finding(), "read")], target, readable=False))
+            else:
+                print(exc.as_finding().format(path))
             any_errors = True
+            continue
+        if target is not None or as_json:  # --target: what the game's loader would say, not general validity
+            if target is not None:
+                tagged = [(f, "read" if f in doc.findings else f"target: {target}") for f in cli_json.target_findings(doc, target)]
+            else:
+                tagged = [(f, "read") for f in doc.findings]
+                tagged += [(f, "validate") for f in _validation_extra(doc)]
+            if any(f.severity == ERROR for f, _ in tagged):
+                any_errors = True
+            if as_json:
+                entries.append(cli_json.validate_entry(path, doc, tagged, target))
+            else:
+                for f, _ in tagged:
+                    if not args.quiet or f.severity == ERROR:
+                        print(f.format(path))
             continue
         findings = list(doc.findings)
         seen = {(f.path, f.message) for f in findings}
@@ -358,7 +404,26 @@ def cmd_validate(args) -> int:
                 any_errors = True
             if not args.quiet or f.severity == ERROR:
                 print(f.format(path))
+    if as_json:
+        print(json.dumps(cli_json.validate_json(entries, target)), flush=True)
     return EXIT_ERRORS if any_errors else EXIT_OK
+
+
+def _validation_extra(doc) -> list:
+    """Deep validation findings not already among the reader's (as plain ``validate`` adds them)."""
+    from threedmf.model.findings import Finding, Location
+    from threedmf.model.paths import format_path
+    from threedmf.model.validate import validate
+
+    seen = {(f.path, f.message) for f in doc.findings}
+    extra = []
+    for p, node, severity, message in validate(doc, deep=True):
+        key = (format_path(p), message)
+        if key not in seen:
+            loc = _location_of(doc, node)
+            extra.append(Finding(severity, message, key[0], loc if loc is not None else Location()))
+            seen.add(key)
+    return extra
 
 
 def _location_of(doc, node):
