@@ -98,6 +98,7 @@ class MainWindow(QMainWindow):
         # bound methods, not lambdas: Qt drops the connections when the window goes
         self.session.refused.connect(self.show_status)
         self.session.selection_changed.connect(self._show_texture_dock)
+        self.property_panel.texture_workbench_requested.connect(self.open_texture_workbench)
         self.file_ops.message.connect(self.show_status)
         self.interop.message.connect(self.show_status)
         self.autosave.failed.connect(self.show_status)
@@ -142,6 +143,13 @@ class MainWindow(QMainWindow):
         if dock is not None and self.texture_workbench.path is not None:
             dock.show()
             dock.raise_()
+
+    def open_texture_workbench(self, path) -> None:
+        """Properties ▸ Texture workbench…: the texture at ``path`` in the Texture dock."""
+        self.texture_workbench.show_path(path)
+        dock = self.dock("textureWorkbench")
+        dock.show()
+        dock.raise_()
 
     def show_status(self, text: str) -> None:
         self.statusBar().showMessage(text, 8000)

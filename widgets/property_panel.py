@@ -20,7 +20,7 @@ import os
 from typing import Any
 
 import numpy as np
-from PySide6.QtCore import Qt
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QFileDialog,
     QFormLayout,
@@ -70,6 +70,8 @@ def _deref(node: Node | None) -> Node | None:
 
 
 class PropertyPanel(QWidget):
+    texture_workbench_requested = Signal(object)  # the shown texture's path: open it in the Texture dock
+
     def __init__(self, session: SessionAPI, parent: QWidget | None = None):
         super().__init__(parent)
         self.setObjectName("propertyPanel")
@@ -340,6 +342,7 @@ class PropertyPanel(QWidget):
         self.texture = TextureView(group)
         self.texture.replace_requested.connect(self.replace_texture_dialog)
         self.texture.export_requested.connect(self.export_texture_dialog)
+        self.texture.workbench_requested.connect(lambda: self.texture_workbench_requested.emit(self.path))
         layout.addWidget(self.texture)
         return group
 

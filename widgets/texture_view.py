@@ -12,7 +12,7 @@ from PySide6.QtGui import QImage, QPixmap
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 from threedmf.model.node import Node
 from threedmf.model.primitives import ENUM_NAMES
-from threedmf.model.scene.pixels import PIXMAP_TYPES, PixelError, decode_image
+from threedmf.model.scene.pixels import PIXMAP_TYPES, TEXTURE_TYPES, PixelError, decode_image
 
 IMAGE_TYPES = PIXMAP_TYPES  # what the preview decodes, from the catalogue
 PREVIEW_SIZE = 192
@@ -53,6 +53,7 @@ class TextureView(QWidget):
 
     replace_requested = Signal()
     export_requested = Signal()
+    workbench_requested = Signal()  # textures: open the Texture dock (pixel type, alpha, clamp)
 
     def __init__(self, parent: QWidget | None = None):
         super().__init__(parent)
@@ -67,11 +68,15 @@ class TextureView(QWidget):
         replace.setObjectName("textureReplace")
         export = QPushButton("Export…")
         export.setObjectName("textureExport")
+        self.workbench = QPushButton("Texture workbench…")
+        self.workbench.setObjectName("textureOpenWorkbench")
+        self.workbench.clicked.connect(self.workbench_requested.emit)
         replace.clicked.connect(self.replace_requested.emit)
         export.clicked.connect(self.export_requested.emit)
         buttons = QHBoxLayout()
         buttons.addWidget(replace)
         buttons.addWidget(export)
+        buttons.addWidget(self.workbench)
         buttons.addStretch(1)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
@@ -81,6 +86,7 @@ class TextureView(QWidget):
         self.image: QImage | None = None
 
     def show_node(self, node: Node) -> None:
+        self.workbench.setVisible(node.type_name in TEXTURE_TYPES)
         rgba, why = decode_or_none(node)
         pixel = ENUM_NAMES["PixelType"].get(int(node.fields.get("pixelType", -1)), "?")
         if rgba is None:

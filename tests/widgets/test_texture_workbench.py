@@ -166,12 +166,20 @@ def test_main_window_texture_dock(qtbot, tmp_path) -> None:
     open_and_wait(qtbot, window, source)
     dock = window.dock("textureWorkbench")
     assert dock is not None
-    from PySide6.QtWidgets import QMenu
+    from PySide6.QtWidgets import QMenu, QPushButton
 
     assert dock.toggleViewAction() in window.findChild(QMenu, "viewMenu").actions()  # View > Texture
     window.session.select([("1",)])
     assert window.texture_workbench.path == ("1", "c1", "c0", "c0")
     assert window.texture_workbench.pixel_type.currentText() == "ARGB16"
     assert dock.isVisible()
+    window.session.select([("0", "c1", "c0", "c0")])  # Properties of the RGB16 texture: its button opens the dock
+    window.texture_workbench.show_path(None)
+    dock.hide()
+    button = window.property_panel.findChild(QPushButton, "textureOpenWorkbench")
+    assert button is not None and button.isVisible()
+    qtbot.mouseClick(button, Qt.MouseButton.LeftButton)
+    assert window.texture_workbench.path == ("0", "c1", "c0", "c0")
+    assert window.texture_workbench.pixel_type.currentText() == "RGB16"
     window.file_ops.ask_save = lambda name: "discard"
     window.close()
