@@ -24,22 +24,15 @@ textured_meshes}.
 """
 from __future__ import annotations
 
-import re
 from typing import Any
 
 from threedmf.model.findings import ERROR, WARNING, Finding, Location
+from threedmf.model.targets import rule_of
 
 INFO_SCHEMA = "3dmf-info/1"
 TREE_SCHEMA = "3dmf-tree/1"
 VALIDATE_SCHEMA = "3dmf-validate/1"
 
-_RULE = re.compile(r"\[rule ([a-z0-9-]+):")
-
-
-def rule_of(finding: Finding) -> str | None:
-    """The target rule a finding cites (``[rule ID: why]`` in its message), else None."""
-    m = _RULE.search(finding.message)
-    return m.group(1) if m else None
 
 
 def finding_dict(f: Finding, source: str) -> dict[str, Any]:

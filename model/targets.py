@@ -13,6 +13,7 @@ Pure Python + numpy; no Qt.
 """
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -180,6 +181,15 @@ CHECK_HOOKS: list[CheckHook] = []
 
 _PIXEL_NAMES = {v: k for k, v in ENUMS["PixelType"].items()}
 _BYTES_PER_PIXEL = {"RGB16": 2, "ARGB16": 2, "RGB32": 4, "ARGB32": 4, "RGB16_565": 2, "RGB24": 3}
+
+
+_RULE_TAG = re.compile(r"\[rule ([a-z0-9-]+):")
+
+
+def rule_of(finding: Finding) -> str | None:
+    """The rule id a target finding cites (its message ends ``[rule ID: why]``), else None."""
+    m = _RULE_TAG.search(finding.message)
+    return m.group(1) if m else None
 
 
 def refuses(findings: list[Finding]) -> bool:
@@ -484,7 +494,7 @@ def rule_table(profile: Profile = POMME) -> list[dict[str, str]]:
 
 
 __all__ = ["Rule", "Profile", "POMME", "PROFILES", "CHECK_HOOKS", "ModelInfo", "check", "refuses", "models",
-           "rule_table", "walk"]
+           "rule_table", "rule_of", "walk"]
 
 # The skeleton check (model/skeleton.py) appends its hook to CHECK_HOOKS when imported.
 from . import skeleton as _skeleton  # noqa: E402,F401  (after CHECK_HOOKS exists: skeleton imports this module)
