@@ -27,3 +27,11 @@ if [ -f "$CORPUS/jwwalker_Quesa__quesa.3dmf" ]; then
     fi
     "${RUN[@]}" "${VENV:-.venv}/bin/python" scripts/editor_screenshot.py "$CORPUS/jwwalker_Quesa__quesa.3dmf" docs/images/editor.png
 fi
+# The Texture dock on a textured Quesa test model (BSD header; README: for modders)
+if [ -f "$CORPUS/jwwalker_Quesa__texture-interference.3dmf" ]; then
+    RUN=()
+    if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then
+        RUN=(xvfb-run -a -s "-screen 0 1920x1080x24 -nolisten tcp")
+    fi
+    "${RUN[@]}" "${VENV:-.venv}/bin/python" scripts/texture_workbench_screenshot.py "$CORPUS/jwwalker_Quesa__texture-interference.3dmf" docs/images/texture-workbench.png
+fi
