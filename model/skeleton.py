@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .commands import Command, CommandError
 from .findings import ERROR, INFO, WARNING, Finding, Location
 
 SKELETON_FILE_VERSION = 0x0110
@@ -387,6 +388,75 @@ def skeleton_hook(doc, profile, source_path: str | None) -> list[Finding]:
     return check_skeleton(doc, skeleton, source_path=source_path)
 
 
+class SkeletonGuard:
+    """Keeps a document's decomposition as the skeleton knows it: checks after edits, refuses breaking ones.
+
+    ``reference`` is the decomposition when the guard was made (the file as opened): an edit that changes
+    the count, or which vertex belongs to which decomposed point (and so to which bone), breaks the model.
+    Moving points is fine while that assignment is unchanged.  ``keep_valid`` turns refusal on.
+    """
+
+    def __init__(self, doc, skeleton: Skeleton, source_path: str | None = None, keep_valid: bool = False) -> None:
+        self.doc = doc
+        self.skeleton = skeleton
+        self.source_path = source_path
+        self.keep_valid = keep_valid
+        self.reference = decompose(doc)
+
+    def findings(self) -> list[Finding]:
+        """Everything :func:`check_skeleton` reports for the document now, against the reference assignment."""
+        return check_skeleton(self.doc, self.skeleton, reference=self.reference, source_path=self.source_path)
+
+    def broken(self) -> Finding | None:
+        """The first finding that means the edit broke the skeleton (count error or changed assignment)."""
+        dec = decompose(self.doc)
+        expected = self.skeleton.reference_point_count
+        if dec.num_points != expected and self.reference.num_points == expected:
+            return Finding(ERROR, f"# of points in Reference Model has changed! {dec.num_points} decomposed points, "
+                                  f"the skeleton expects {expected}")
+        if not np.array_equal(dec.point_of_vertex, self.reference.point_of_vertex):
+            return Finding(WARNING, f"the edit changes the model's decomposed points ({self.reference.num_points} -> "
+                                    f"{dec.num_points}, or which vertices share one); "
+                                    f"{self.skeleton.reference_point_count} expected by the skeleton")
+        return None
+
+    def wrap(self, command):
+        """``command`` itself, or (with ``keep_valid``) a command that undoes itself and raises when it breaks."""
+        return GuardedCommand(command, self) if self.keep_valid else command
+
+
+class GuardedCommand(Command):
+    """A command that refuses (CommandError, document unchanged) an edit breaking the skeleton invariant.
+
+    History.push does a command before recording it, so a refusal here leaves no trace in the history.
+    """
+
+    def __init__(self, inner, guard: SkeletonGuard) -> None:
+        self.inner = inner
+        self.guard = guard
+        self.text = getattr(inner, "text", "Edit")
+
+    def do(self, doc):
+        change = self.inner.do(doc)
+        problem = self.guard.broken()
+        if problem is not None:
+            self.inner.undo(doc)
+            raise CommandError(f"Keep skeleton valid: {problem.message}")
+        return change
+
+    def undo(self, doc):
+        return self.inner.undo(doc)
+
+    def merge_key(self):
+        return self.inner.merge_key()
+
+    def merge(self, other) -> bool:
+        return self.inner.merge(other.inner if isinstance(other, GuardedCommand) else other)
+
+    def __getattr__(self, name: str):  # path, rows, ... of the wrapped command for views that read them
+        return getattr(self.inner, name)
+
+
 def _register() -> None:
     from . import targets
 
@@ -398,4 +468,4 @@ _register()
 
 __all__ = ["Skeleton", "Bone", "Animation", "AnimEvent", "SkeletonError", "EngineLimits", "LIMITS",
            "Decomposition", "decompose", "decomposed_point_count", "greedy_merge", "check_skeleton",
-           "find_skeleton", "load_skeleton", "skeleton_from_resources", "skeleton_hook", "limits_for"]
+           "SkeletonGuard", "GuardedCommand", "find_skeleton", "load_skeleton", "skeleton_from_resources", "skeleton_hook", "limits_for"]
