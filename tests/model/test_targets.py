@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
+from tests.conftest import corpus_root
 from threedmf.io.files import read, read_bytes, write_bytes
 from threedmf.model import targets
 from threedmf.model.document import Document
@@ -18,9 +19,7 @@ from threedmf.model.findings import ERROR, WARNING, Finding
 from threedmf.model.node import new
 from threedmf.model.targets import CHECK_HOOKS, POMME, PROFILES, check, models, refuses, rule_of
 
-CORPUS = Path(__file__).resolve().parents[3] / "shared" / "corpus"
-if not CORPUS.is_dir():
-    CORPUS = Path("/work/shared/corpus")
+CORPUS = corpus_root()
 GAME_FILES = sorted(CORPUS.glob("jorio_*.3dmf")) if CORPUS.is_dir() else []
 
 needs_corpus = pytest.mark.skipif(not GAME_FILES, reason="shared corpus of game files not present")
