@@ -20,6 +20,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QDialog, QDialogButtonBox, 
 from threedmf.model import texture_edit as te
 from threedmf.model.commands import CommandError
 from threedmf.model.document import Path
+from threedmf.model.node import Ref
 from threedmf.model.scene.pixels import TEXTURE_TYPES
 
 from .session_api import SessionAPI
@@ -169,6 +170,10 @@ class TextureWorkbench(QWidget):
         self.threshold.setRange(1, 255)
         self.threshold.setValue(128)
         self.threshold_label = QLabel("128")
+        self.threshold_source = QComboBox()
+        self.threshold_source.setObjectName("textureThresholdSource")
+        self.threshold_source.addItems(["alpha", "luminance"])
+        self.threshold_source.setToolTip("Opaque where this value is at least the threshold (luminance: cut out dark pixels)")
         self.threshold_apply = QPushButton("Apply 1-bit alpha")
         self.threshold_apply.setObjectName("textureThresholdApply")
         self.paint = QCheckBox("Paint alpha")
@@ -197,10 +202,11 @@ class TextureWorkbench(QWidget):
         form = QFormLayout()
         form.addRow("Pixel type", self.pixel_type)
         thr = QHBoxLayout()
+        thr.addWidget(self.threshold_source)
         thr.addWidget(self.threshold, 1)
         thr.addWidget(self.threshold_label)
         thr.addWidget(self.threshold_apply)
-        form.addRow("Alpha ≥", thr)
+        form.addRow("1-bit alpha", thr)
         paint = QHBoxLayout()
         paint.addWidget(self.paint)
         paint.addWidget(self.paint_mode)
@@ -221,7 +227,7 @@ class TextureWorkbench(QWidget):
         layout.addWidget(self.info)
         layout.addLayout(form)
         layout.addLayout(files)
-        self.controls = [self.pixel_type, self.threshold, self.threshold_apply, self.paint, self.paint_mode, self.brush,
+        self.controls = [self.pixel_type, self.threshold, self.threshold_source, self.threshold_apply, self.paint, self.paint_mode, self.brush,
                          self.u_clamp, self.v_clamp, import_button, export_button, self.zoom_box, self.alpha_only]
 
         self.zoom_box.currentIndexChanged.connect(self._zoom_chosen)
@@ -251,13 +257,20 @@ class TextureWorkbench(QWidget):
         node = self.session.node_or_none(path)
         if node is None:
             return None
-        if node.type_name in TEXTURE_TYPES:
-            return tuple(path)
-        doc = self.session.doc
-        n = len(path)
-        for p, sub in doc.walk():
-            if tuple(p[:n]) == tuple(path) and len(p) > n and sub.type_name in TEXTURE_TYPES:
-                return tuple(p)
+        if isinstance(node, Ref) and node.target is not None:
+            node = node.target
+        stack = [(tuple(path), node)]  # the selected object's own subtree only, depth first in file order
+        while stack:
+            here, sub = stack.pop()
+            if isinstance(sub, Ref):  # a shared texture counts; a reference is not followed further (no cycles)
+                if sub.target is not None and sub.target.type_name in TEXTURE_TYPES:
+                    return here
+                continue
+            if sub.type_name in TEXTURE_TYPES:
+                return here
+            kids = [(here + (f"c{i}",), c) for i, c in enumerate(sub.children)]
+            kids += [(here + (f"m{i}",), m) for i, m in enumerate(sub.members or ())]
+            stack.extend(reversed(kids))
         return None
 
     def _selection_changed(self, *_args) -> None:
@@ -363,10 +376,11 @@ class TextureWorkbench(QWidget):
         return self._push(lambda: te.set_pixel_type(self.session.doc, self.path, type_name))
 
     def apply_threshold(self, level: int) -> bool:
-        """1-bit alpha from the alpha channel at ``level``, stored as ARGB16 (ARGB32 textures stay 32-bit)."""
+        """1-bit alpha where the chosen source (alpha or luminance) >= ``level``: ARGB16, or ARGB32 for 32-bit textures."""
         node = self.session.node_or_none(self.path) if self.path else None
         to = "ARGB32" if node is not None and te.pixel_type_name(node) in ("RGB32", "ARGB32", "RGB24") else "ARGB16"
-        return self._push(lambda: te.threshold_alpha(self.session.doc, self.path, level, to=to))
+        return self._push(lambda: te.threshold_alpha(self.session.doc, self.path, level,
+                                                     source=self.threshold_source.currentText(), to=to))
 
     def set_clamp(self, u: bool | None = None, v: bool | None = None) -> bool:
         return self._push(lambda: te.set_clamp(self.session.doc, self.path, u=u, v=v))

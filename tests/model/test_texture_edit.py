@@ -5,6 +5,9 @@ import copy
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from threedmf.io.files import read_bytes, write_bytes
 from threedmf.model import first_difference, new
@@ -187,3 +190,20 @@ def test_refusals_are_clear() -> None:
         te.set_pixel_type(doc, TEX, "RGB24")
     with pytest.raises(CommandError, match="no alpha"):
         te.threshold_alpha(doc, TEX, 128, to="RGB16")
+
+
+@settings(max_examples=40, deadline=None)
+@given(arrays(np.uint8, st.tuples(st.integers(1, 6), st.integers(1, 6), st.just(4))),
+       st.sampled_from(te.PIXEL_TYPES), st.sampled_from([0, 1]))
+def test_quantisation_is_idempotent_in_both_byte_orders(rgba: np.ndarray, type_name: str, byte_order: int) -> None:
+    """Storing what a type shows changes nothing: switches between the types never drift."""
+    shown = te.decode_fields(te.encode_pixels(rgba, type_name, byte_order))
+    assert np.array_equal(shown, te.quantise(rgba, type_name))
+    again = te.encode_pixels(shown, type_name, byte_order)
+    assert np.array_equal(again["image"], te.encode_pixels(rgba, type_name, byte_order)["image"])
+    if type_name.endswith("32"):
+        assert np.array_equal(shown[..., :3], rgba[..., :3])
+    else:
+        assert np.abs(shown[..., :3].astype(int) - rgba[..., :3].astype(int)).max() <= 4
+    if not te.has_alpha(type_name):
+        assert (shown[..., 3] == 255).all()

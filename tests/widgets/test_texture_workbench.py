@@ -69,14 +69,28 @@ def test_shows_the_texture_of_the_selected_object(bench) -> None:
     assert widget.path == TEX and widget.pixel_type.isEnabled()
 
 
+def _wheel(target, delta: int) -> None:
+    from PySide6.QtCore import QPointF
+    from PySide6.QtGui import QWheelEvent
+    from PySide6.QtWidgets import QApplication
+
+    pos = QPointF(2, 2)
+    event = QWheelEvent(pos, target.mapToGlobal(pos), QPoint(0, 0), QPoint(0, delta), Qt.MouseButton.NoButton,
+                        Qt.KeyboardModifier.NoModifier, Qt.ScrollPhase.NoScrollPhase, False)
+    QApplication.sendEvent(target, event)
+
+
 def test_zoom_and_alpha_only(bench, qtbot) -> None:
     _session, widget = bench
     widget.zoom_box.setCurrentText("4×")
     assert widget.canvas.width() == 32
     widget.zoom_box.setCurrentText("1:1")
     assert widget.canvas.width() == 8
-    widget.canvas.zoom_step.emit(1)
+    _wheel(widget.canvas, 120)  # a real wheel event: zoom in
     assert widget.canvas.width() == 16
+    _wheel(widget.canvas, -120)
+    _wheel(widget.canvas, -120)
+    assert widget.canvas.width() == 4
     widget.zoom_box.setCurrentText("Fit")
     assert widget.canvas.width() > 16
     widget.alpha_only.setChecked(True)
@@ -96,8 +110,17 @@ def test_pixel_type_combo_threshold_and_clamp_are_undoable(bench, qtbot) -> None
     assert te.boundaries(session.doc, TEX) == (1, 1)
     widget.threshold.setValue(200)
     qtbot.mouseClick(widget.threshold_apply, Qt.MouseButton.LeftButton)  # opaque stays opaque
-    assert len(session.history) == 4
-    for _ in range(4):
+    assert (widget.rgba[..., 3] == 255).all()
+    widget.threshold_source.setCurrentText("luminance")
+    widget.threshold.setValue(100)
+    lum = (te.texture_rgba(session.doc, TEX)[..., :3].astype(int) * [299, 587, 114]).sum(-1) // 1000
+    qtbot.mouseClick(widget.threshold_apply, Qt.MouseButton.LeftButton)
+    assert session.doc.node_at(TEX).fields["pixelType"] == te.PIXEL_CODES["ARGB16"]
+    assert np.array_equal(widget.rgba[..., 3] == 255, lum >= 100)
+    for alpha in _reloaded_alpha(session.doc):
+        assert np.array_equal(alpha == 255, lum >= 100)
+    assert len(session.history) == 5
+    for _ in range(5):
         session.undo()
     assert first_difference(session.doc, before) is None
     assert widget.pixel_type.currentText() == "RGB32" and not widget.u_clamp.isChecked()
@@ -181,5 +204,6 @@ def test_main_window_texture_dock(qtbot, tmp_path) -> None:
     qtbot.mouseClick(button, Qt.MouseButton.LeftButton)
     assert window.texture_workbench.path == ("0", "c1", "c0", "c0")
     assert window.texture_workbench.pixel_type.currentText() == "RGB16"
+    assert dock.isVisible()
     window.file_ops.ask_save = lambda name: "discard"
     window.close()
