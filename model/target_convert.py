@@ -120,10 +120,6 @@ def convert_for_target(doc: Document, profile: Profile, *, source: str = "") -> 
     for item in scene.items:
         if item.kind != "triangles":
             report.add(f"{item.kind}-dropped", _p(item.path), f"{item.type_name} draws {item.kind}, which the game does not read")
-    for light in scene.lights:
-        report.add("light-dropped", _p(light.path), f"{light.kind} light dropped")
-    for cam in scene.cameras:
-        report.add("camera-dropped", _p(cam.path), f"{cam.kind} camera dropped")
     builder = _Builder(profile, report, sources)
     assign, n_models = _model_index(doc)
     models: list[list[Node]] = [[] for _ in range(n_models)]
@@ -169,7 +165,10 @@ def _header_changes(doc: Document, report: ConversionReport) -> None:
 
 def _document_changes(doc: Document, profile: Profile, report: ConversionReport) -> None:
     """Every object of the input the output does not carry as it is, by its category."""
+    dropped: list[tuple[str, ...]] = []
     for path, node in doc.walk():
+        if dropped and path[:len(dropped[-1])] == dropped[-1]:
+            continue  # a part of an object already listed (a camera's placement, a light's data)
         name = node.type_name
         if name in ("TriMesh", "AttributeArray", "AttributeSet", "Reference") or name in profile.attribute_set_children:
             continue
@@ -191,6 +190,8 @@ def _document_changes(doc: Document, profile: Profile, report: ConversionReport)
                   "attribute-pushed-down": f"{name} not read by the game; kept only where it shows as colour",
                   }.get(kind, f"{name} dropped")
         report.add(kind, _p(path), detail)
+        if kind != "view-dropped":  # a ViewHints' camera and lights are listed on their own
+            dropped.append(tuple(path))
 
 
 def _deref(node: Node | None) -> Node | None:
@@ -319,21 +320,26 @@ class _Builder:
                 face_normals = fnorm[parts] if identity else apply_vectors(matrix, fnorm[parts])
             if (_ARRAY_CODE["SurfaceUV"], _VERTEX) in own and (_ARRAY_CODE["ShadingUV"], _VERTEX) not in own:
                 uv_kind = "SurfaceUV"
-        if normals is None and face_normals is None:
-            if item.interpolation == 0 and self.allowed("Normal", _FACE):
-                face_normals = _face_normals(pts, cells)
-                self.report.add("normals-computed", path, "flat shading: per-face normals written")
-            elif self.allowed("Normal", _VERTEX):
+        corner_normals = None
+        if normals is None and face_normals is None and self.allowed("Normal", _VERTEX):
+            if item.interpolation == 0:  # flat shading: every corner takes its triangle's normal
+                corner_normals = np.repeat(_face_normals(pts, cells), 3, axis=0)
+                self.report.add("normals-computed", path, "flat shading: each triangle's normal written on its own vertices")
+            else:
                 normals = vertex_normals(pts, cells)
                 self.report.add("normals-computed", path, "smooth vertex normals written (the file gives none)")
+        corner_colors = None
         if face_colors:
             if not self.allowed("DiffuseColor", _VERTEX):
                 self.report.add("attribute-dropped", path, "per-face DiffuseColor dropped")
             else:
-                corner = np.repeat(np.asarray(item.cell_colors, np.float64)[rows], 3, axis=0)
-                pts, cells, normals, uvs, colors = _split(pts, cells, corner, normals, uvs)
-                self.report.add("face-attributes-split", path,
-                                f"per-face DiffuseColor made per-vertex ({len(pts)} vertices after splitting)")
+                corner_colors = np.repeat(np.asarray(item.cell_colors, np.float64)[rows], 3, axis=0)
+                self.report.add("face-attributes-split", path, "per-face DiffuseColor made per-vertex (vertices split)")
+        if corner_normals is not None or corner_colors is not None:
+            pts, cells, normals, uvs, colors, corner_normals, corner_colors = _split(
+                pts, cells, normals, uvs, colors, corner_normals, corner_colors)
+            normals = corner_normals if corner_normals is not None else normals
+            colors = corner_colors if corner_colors is not None else colors
         if len(pts) > 0xFFFF_FFFF:
             raise TargetConversionError(f"{path}: {len(pts)} points are more than a TriMesh holds")
         arrays: list[Node] = []
@@ -348,9 +354,13 @@ class _Builder:
             if attr == "DiffuseColor":
                 values = np.clip(values, 0.0, 1.0)
             arrays.append(_array(attr, _VERTEX, values))
-        n_vertex = sum(1 for a in arrays if a.fields["positionOfArray"] == _VERTEX)
-        for i, a in enumerate(a for a in arrays if a.fields["positionOfArray"] == _VERTEX):
-            a.fields["positionInArray"] = i
+        vertex_arrays = [a for a in arrays if a.fields["positionOfArray"] == _VERTEX]
+        n_vertex = len(vertex_arrays)
+        fixed = dict(getattr(self.profile, "attribute_position_in_array", {}) or {})
+        free = (i for i in range(n_vertex + len(fixed)) if i not in fixed.values())
+        for a in vertex_arrays:  # the loader demands some slots (Normal at 0); the rest take the next free one
+            code = int(a.fields["attributeType"])
+            a.fields["positionInArray"] = fixed[code] if code in fixed else next(free)
         tris = np.ascontiguousarray(cells.astype(np.uint32))
         mesh = new("TriMesh", triangles=tris, points=np.ascontiguousarray(pts.astype(np.float32)),
                    numVertexAttributeTypes=n_vertex,
@@ -416,13 +426,15 @@ def _face_normals(pts: np.ndarray, cells: np.ndarray) -> np.ndarray:
     return fn / np.where(length == 0, 1.0, length)
 
 
-def _split(pts, cells, corner_colors, normals, uvs):
-    """Per-corner colours made per-vertex: a vertex is duplicated once per distinct colour it is used with.
+def _split(pts, cells, normals, uvs, colors, corner_normals, corner_colors):
+    """Per-corner values made per-vertex: a vertex is duplicated once per distinct value it is used with.
 
-    Vertices keep the file's order (first use wins), so an unsplit vertex keeps its index.
+    Vertices keep the file's order (first use wins), so an unsplit vertex keeps its index.  Returns the new
+    points, triangles, per-vertex normals/uvs/colours, and the per-corner values as per-vertex ones.
     """
     flat = cells.reshape(-1)
-    key = np.column_stack([flat.astype(np.float64), corner_colors])
+    extra = [c for c in (corner_normals, corner_colors) if c is not None]
+    key = np.column_stack([flat.astype(np.float64)] + extra)
     _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
     order = np.argsort(first, kind="stable")
     rank = np.empty_like(order)
@@ -430,8 +442,12 @@ def _split(pts, cells, corner_colors, normals, uvs):
     corner = first[order]
     pick = flat[corner]
     cells = rank[np.asarray(inverse).reshape(-1)].reshape(-1, 3)
-    return (pts[pick], cells, normals[pick] if normals is not None else None,
-            uvs[pick] if uvs is not None else None, corner_colors[corner])
+
+    def take(values, index):
+        return values[index] if values is not None else None
+
+    return (pts[pick], cells, take(normals, pick), take(uvs, pick), take(colors, pick),
+            take(corner_normals, corner), take(corner_colors, corner))
 
 
 def _array(attr: str, position: int, values: np.ndarray) -> Node:
