@@ -207,3 +207,29 @@ def test_quantisation_is_idempotent_in_both_byte_orders(rgba: np.ndarray, type_n
         assert np.abs(shown[..., :3].astype(int) - rgba[..., :3].astype(int)).max() <= 4
     if not te.has_alpha(type_name):
         assert (shown[..., 3] == 255).all()
+
+
+def test_game_texture_edits_stay_loadable_by_the_game() -> None:
+    """A Bugdom model's MipmapTexture given an alpha bit and clamps: pixels survive a binary save and the
+    Pomme target check still passes; undoing every edit writes the original bytes again."""
+    from tests.conftest import corpus_root
+    from threedmf.io.files import read
+
+    source = corpus_root() / "jorio_Bugdom__Ant.3dmf"
+    if not source.exists():
+        pytest.skip("corpus file absent")
+    targets = pytest.importorskip("threedmf.model.targets")
+    doc = read(source)
+    original = write_bytes(doc, "binary")
+    path = next(p for p, n in doc.walk() if n.type_name in te.TEXTURE_TYPES)
+    history = History(doc)
+    history.push(te.set_pixel_type(doc, path, "ARGB16"))
+    history.push(te.threshold_alpha(doc, path, 12, source="luminance"))
+    history.push(te.set_clamp(doc, path, u=True, v=True))
+    back = read_bytes(write_bytes(doc, "binary"))
+    assert np.array_equal(te.texture_rgba(back, path), te.texture_rgba(doc, path))
+    assert te.boundaries(back, path) == (1, 1)
+    assert back.node_at(path).fields["rowBytes"] == 2 * back.node_at(path).fields["width"]
+    assert not targets.refuses(targets.check(back, targets.PROFILES["pomme"]))
+    history.undo_to(0)
+    assert write_bytes(doc, "binary") == original
