@@ -101,6 +101,8 @@ def build_menus(window) -> dict[str, QAction]:
     view_menu.addSeparator()
     actions["reset_layout"] = make_action(window, "reset_layout", "Reset &Layout", None, "reset_layout")
     view_menu.addAction(actions["reset_layout"])
+    view_menu.addSeparator()
+    view_menu.addMenu(_target_menu(window, actions))
 
     help_menu = bar.addMenu("&Help")
     help_menu.setObjectName("helpMenu")
@@ -111,6 +113,41 @@ def build_menus(window) -> dict[str, QAction]:
         if action.parent() is window and action not in window.actions():
             window.addAction(action)  # shortcuts work even when the menu bar is hidden
     return actions
+
+
+def _target_menu(window, actions: dict[str, QAction]) -> QMenu:
+    """View > Check for Target: one action per game profile (model.targets.PROFILES)."""
+    from threedmf.model.targets import PROFILES
+
+    menu = QMenu("Check for &Target", window)
+    menu.setObjectName("checkTargetMenu")
+    for name in PROFILES:
+        action = QAction(TARGET_TITLES.get(name, name), window)
+        action.setObjectName(f"action_check_target_{name}")
+        action.triggered.connect(lambda _=False, n=name: check_for_target(window, n))
+        actions[f"check_target_{name}"] = action
+        menu.addAction(action)
+    return menu
+
+
+#: Menu text of each target profile.
+TARGET_TITLES = {"pomme": "&Pomme (Pangea game ports: Bugdom, Nanosaur, Otto Matic…)"}
+
+
+def check_for_target(window, name: str) -> list:
+    """Run the target check into the Findings dock, bring the dock forward and say the verdict in the status bar."""
+    from threedmf.model.targets import refuses
+
+    found = window.findings.check_target(name)
+    dock = window.findings.parentWidget()
+    if dock is not None:
+        dock.show()
+        dock.raise_()
+    errors = sum(f.severity == "error" for f in found)
+    verdict = (f"{name}: the game would refuse this file ({errors} error(s))" if refuses(found)
+               else f"{name}: the game loads this file ({len(found)} warning(s))")
+    window.statusBar().showMessage(verdict, 10000)
+    return found
 
 
 def fill_recent(window, menu: QMenu) -> None:

@@ -148,6 +148,24 @@ class FindingsView(QWidget):
         self.validated.emit(len(findings))
         return findings
 
+    def check_target(self, profile_name: str) -> list[Finding]:
+        """Check the document against a game target (View > Check for target) and show the reader's findings
+        plus the target's, whose Source is ``target: NAME``; returns the target's findings.
+
+        Why here: the dock already selects the object a row names, so a modder clicks a refused object
+        and lands on it.  The rows stay until the document is replaced or validated again.
+        """
+        from threedmf.model import targets
+
+        doc = self.session.doc
+        found = targets.check(doc, targets.PROFILES[profile_name], source_path=doc.path)
+        if doc.encoding != "binary":  # offsets into text would read as byte offsets: keep the path only
+            found = [Finding(f.severity, f.message, f.path) if f.path else f for f in found]
+        source = f"target: {profile_name}"
+        self._document = [(f, READING) for f in doc.findings] + [(f, source) for f in found]
+        self._update()
+        return found
+
     def _update(self) -> None:
         rows = self._document + [(f, EVALUATION) for f in self._evaluation]
         rows.sort(key=lambda row: _ORDER.get(row[0].severity, 2))  # stable: reading, validation, evaluation order within a severity
