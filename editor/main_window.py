@@ -24,6 +24,7 @@ from threedmf.widgets.hit_list import HitList
 from threedmf.widgets.object_tree import ObjectTree
 from threedmf.widgets.property_panel import PropertyPanel
 from threedmf.widgets.scene_view import SceneView
+from threedmf.widgets.skeleton_panel import SkeletonPanel
 from threedmf.widgets.texture_workbench import TextureWorkbench
 
 from . import actions as menus
@@ -64,8 +65,10 @@ class MainWindow(QMainWindow):
         self.undo_view.setObjectName("undoHistory")
         self.undo_view.setEmptyLabel("<opened>")
         self.findings = FindingsView(self.session)
-        self.findings.show_evaluation(self.scene_view.evaluation_findings)  # the view evaluated before the dock existed
-        self.scene_view.evaluated.connect(self.findings.show_evaluation)
+        self.skeleton_panel = SkeletonPanel(self.session)  # the game skeleton beside the model (issue 11)
+        self._show_evaluation(self.scene_view.evaluation_findings)  # the view evaluated before the dock existed
+        self.scene_view.evaluated.connect(self._show_evaluation)
+        self.skeleton_panel.findings_changed.connect(self._show_skeleton_findings)
         self.hit_list = HitList(self.session)
         self.scene_view.picking.hits_changed.connect(self.hit_list.set_hits)
         self.console = Console(self.session, self)
@@ -78,6 +81,10 @@ class MainWindow(QMainWindow):
         history = self._dock("History", self.undo_view, right)
         self.splitDockWidget(props, history, Qt.Orientation.Vertical)
         self.tabifyDockWidget(history, self._dock("Texture", self.texture_workbench, right))
+        skeleton = self._dock("Skeleton", self.skeleton_panel, right)
+        self.tabifyDockWidget(history, skeleton)
+        skeleton.setVisible(self.skeleton_panel.skeleton is not None)
+        self.skeleton_panel.available.connect(self._show_skeleton_dock)
         history.raise_()
         findings = self._dock("Findings", self.findings, bottom)
         console = self._dock("Console", self.console, bottom)
@@ -97,6 +104,7 @@ class MainWindow(QMainWindow):
         self.statusBar().addPermanentWidget(self.progress)
         # bound methods, not lambdas: Qt drops the connections when the window goes
         self.session.refused.connect(self.show_status)
+        self.skeleton_panel.warning.connect(self.show_status)
         self.session.selection_changed.connect(self._show_texture_dock)
         self.property_panel.texture_workbench_requested.connect(self.open_texture_workbench)
         self.file_ops.message.connect(self.show_status)
@@ -150,6 +158,18 @@ class MainWindow(QMainWindow):
         dock = self.dock("textureWorkbench")
         dock.show()
         dock.raise_()
+
+    def _show_evaluation(self, findings) -> None:
+        """The scene evaluation's findings plus the skeleton check's, in the Findings dock."""
+        self.findings.show_evaluation(list(findings) + self.skeleton_panel.current_findings)
+
+    def _show_skeleton_findings(self, _findings) -> None:
+        self._show_evaluation(self.scene_view.evaluation_findings)
+
+    def _show_skeleton_dock(self, available: bool) -> None:
+        dock = self.dock("skeletonPanel")
+        if dock is not None:
+            dock.setVisible(available)
 
     def show_status(self, text: str) -> None:
         self.statusBar().showMessage(text, 8000)

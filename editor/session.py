@@ -40,11 +40,15 @@ class Session(QObject):
         self.selection.connect(self.selection_changed.emit)
         self.selection.connect_part(self.part_changed.emit)
         self.hidden: set[Path] = set()
+        # each edit passes through these before it is done (the Skeleton panel's "Keep skeleton valid" wraps it)
+        self.command_filters: list = []
 
     # -- editing ------------------------------------------------------------------
     def push(self, command: Command) -> bool:
         """Do ``command`` and record it in the history; a refused edit emits ``refused`` and returns False."""
         try:
+            for wrap in self.command_filters:
+                command = wrap(command)
             self.history.push(command)
         except CommandError as exc:
             self.refused.emit(str(exc))
