@@ -277,6 +277,10 @@ class TextureWorkbench(QWidget):
         self.show_path(self.texture_for(self.session.selection.current))
 
     def _changed(self, change) -> None:
+        if change.structure:  # paths may have shifted: follow the selection again
+            current = self.session.selection.current
+            self.show_path(self.texture_for(current) if current is not None else None)
+            return
         if self.path is None:
             return
         if self.session.node_or_none(self.path) is None:

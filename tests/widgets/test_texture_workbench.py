@@ -207,3 +207,15 @@ def test_main_window_texture_dock(qtbot, tmp_path) -> None:
     assert dock.isVisible()
     window.file_ops.ask_save = lambda name: "discard"
     window.close()
+
+
+def test_follows_the_selection_when_paths_shift(bench) -> None:
+    from threedmf.model.commands import Delete, Insert
+
+    session, widget = bench
+    assert session.push(Insert((), "roots", 0, new("Box")))  # the textured mesh is now root 1
+    assert widget.path != ("0", "c0", "c0", "c0")  # never a stale path
+    session.select([("1",)])
+    assert widget.path == ("1", "c0", "c0", "c0")
+    assert session.push(Delete(("1",)))
+    assert widget.path is None and not widget.pixel_type.isEnabled()
