@@ -62,12 +62,19 @@ def located(doc, findings: list[Finding]) -> list[Finding]:
 
 
 def target_findings(doc, target: str) -> list[Finding]:
-    """The document's read errors (the game's fixed-layout parser fails on them too) plus the target check."""
+    """The findings of :func:`tagged_target_findings` without their sources."""
+    return [f for f, _ in tagged_target_findings(doc, target)]
+
+
+def tagged_target_findings(doc, target: str) -> list[tuple[Finding, str]]:
+    """The document's read errors (the game's fixed-layout parser fails on them too) plus the target check,
+    each with its source ("read" or "target: NAME")."""
     from threedmf.model import targets
 
     profile = targets.PROFILES[target]
-    read_errors = [f for f in doc.findings if f.severity == ERROR]
-    return read_errors + located(doc, targets.check(doc, profile, source_path=doc.path))
+    read_errors = [(f, "read") for f in doc.findings if f.severity == ERROR]
+    source = f"target: {target}"
+    return read_errors + [(f, source) for f in located(doc, targets.check(doc, profile, source_path=doc.path))]
 
 
 def info_json(doc, path: str, size: int, scene) -> dict[str, Any]:

@@ -468,6 +468,27 @@ def walk(doc: "Document", profile: Profile) -> _Walker:
     return w
 
 
+#: Modules that register a hook in CHECK_HOOKS when imported; imported on the first check so a caller of
+#: :func:`check` gets every check without knowing them (the skeleton check imports this module, not the reverse).
+HOOK_MODULES: tuple[str, ...] = ("skeleton",)
+_hook_failures: dict[str, str] = {}
+_hooks_loaded = False
+
+
+def _load_hook_modules(profile: Profile) -> list[Finding]:
+    global _hooks_loaded
+    if not _hooks_loaded:
+        _hooks_loaded = True
+        import importlib
+
+        for name in HOOK_MODULES:
+            try:
+                importlib.import_module(f"{__package__}.{name}")
+            except Exception as exc:  # noqa: BLE001 - a missing or broken check is reported, never fatal
+                _hook_failures[name] = f"{type(exc).__name__}: {exc}"
+    return [Finding(WARNING, f"{profile.name}: the {name} check is unavailable ({why})") for name, why in _hook_failures.items()]
+
+
 def check(doc: "Document", profile: Profile, *, source_path: str | None = None) -> list[Finding]:
     """Every way ``doc`` falls outside ``profile``: header first, then objects in file order, then hooks.
 
@@ -475,6 +496,7 @@ def check(doc: "Document", profile: Profile, *, source_path: str | None = None) 
     ``source_path`` lets hooks find companion files (the skeleton beside a model).
     """
     out = walk(doc, profile).findings
+    out.extend(_load_hook_modules(profile))
     for hook in CHECK_HOOKS:
         try:
             out.extend(hook(doc, profile, source_path))
