@@ -75,6 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
     enc = s.add_mutually_exclusive_group(required=True)
     enc.add_argument("--text", dest="encoding", action="store_const", const="text")
     enc.add_argument("--binary", dest="encoding", action="store_const", const="binary")
+    enc.add_argument("--profile", metavar="TARGET", default=None,
+                     help="write what the game target loads (pomme: the Pangea ports); a file it loads already is copied byte-identical")
+    s.add_argument("--report", metavar="FILE.json", default=None, help="with --profile: every change, with paths, as JSON")
     s.add_argument("--little-endian", action="store_true", help="binary only: write byte-swapped (FMD3) little-endian")
     s.add_argument("--force", action="store_true",
                    help="write even when IN reads with error findings (exit 0), or when OUT has other hard links")
@@ -379,7 +382,7 @@ def cmd_validate(args) -> int:
             continue
         if target is not None or as_json:  # --target: what the game's loader would say, not general validity
             if target is not None:
-                tagged = [(f, "read" if f in doc.findings else f"target: {target}") for f in cli_json.target_findings(doc, target)]
+                tagged = cli_json.tagged_target_findings(doc, target)
             else:
                 tagged = [(f, "read") for f in doc.findings]
                 tagged += [(f, "validate") for f in _validation_extra(doc)]
@@ -471,6 +474,8 @@ def _write_failed(target: Path, exc: BaseException) -> int:
 
 
 def cmd_convert(args) -> int:
+    if args.profile is not None or args.report is not None:
+        return _convert_for_profile(args)
     if args.little_endian and args.encoding != "binary":
         print("3dmf: error: --little-endian applies to --binary output only", file=sys.stderr)
         return EXIT_USAGE
@@ -496,6 +501,60 @@ def cmd_convert(args) -> int:
         return _write_failed(dst, exc)
     for f in notes:
         print(f"3dmf: {dst}: {f.severity}: {f.message}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _convert_for_profile(args) -> int:
+    """``convert --profile``: the game's subset (model/target_convert.py), a summary on stdout, ``--report`` JSON."""
+    from threedmf.model.targets import PROFILES
+
+    if args.profile is None:
+        print("3dmf: error: --report applies to --profile conversions only", file=sys.stderr)
+        return EXIT_USAGE
+    if args.little_endian:
+        print("3dmf: error: --little-endian does not apply to --profile (game targets read big-endian)", file=sys.stderr)
+        return EXIT_USAGE
+    profile = PROFILES.get(args.profile.lower())
+    if profile is None:
+        print(f"3dmf: error: unknown profile {args.profile!r} (known: {', '.join(sorted(PROFILES))})", file=sys.stderr)
+        return EXIT_USAGE
+    dst = Path(args.output)
+    for target in (dst, Path(args.report)) if args.report else (dst,):
+        problem = _unwritable(target, (args.input,), args.force)
+        if problem is not None:
+            return problem
+    doc = _load(args.input)
+    if doc is None:
+        return EXIT_ERRORS
+    refused = _refuse_damaged(doc, args.input, args.force, str(dst))
+    if refused is not None:
+        return refused
+    from threedmf.io import WriteError, write
+    from threedmf.model.target_convert import TargetConversionError, convert_for_target
+
+    try:
+        out, report = convert_for_target(doc, profile, source=args.input)
+    except TargetConversionError as exc:
+        print(f"3dmf: error: {args.input}: {exc}", file=sys.stderr)
+        return EXIT_ERRORS
+    report.output = str(dst)
+    try:
+        notes = write(out, dst, encoding="binary", byteorder="big", inputs=(args.input,), force=args.force)
+        if args.report:
+            from threedmf.io.safe_write import safe_write
+
+            text = json.dumps(report.to_dict(), indent=2) + "\n"
+            safe_write(Path(args.report), text.encode("utf-8"), inputs=(args.input,), force=args.force)
+    except WriteError as exc:
+        print(f"3dmf: error: cannot write {dst}: {exc}", file=sys.stderr)
+        return EXIT_ERRORS
+    except OSError as exc:
+        return _write_failed(dst, exc)
+    for f in notes:
+        print(f"3dmf: {dst}: {f.severity}: {f.message}", file=sys.stderr)
+    print(report.summary())
+    for change in report.changes:
+        print(f"  {change.kind}: {change.path or '(file)'}: {change.detail}")
     return EXIT_OK
 
 

@@ -489,12 +489,19 @@ def _target_texture(node: Node, profile: Profile, report: ConversionReport, path
         return None
     if target.startswith("RGB") and (rgba[..., 3] < 255).any() and ("A" + target) in profile.pixel_types:
         target = "A" + target  # alpha kept
+    t = CATALOGUE.lookup_name(name)
+    if target == source and int(f.get("byteOrder", 0)) == 0 and int(f.get("bitOrder", 0)) == 0 and name == node.type_name:
+        # already what the loader reads: the file's own bytes (unused bits and row padding as they were)
+        keep = {k: v for k, v in f.items() if k in t.all_fields}
+        if f.get("useMipmapping"):
+            keep["useMipmapping"] = 0
+            keep["image"] = np.asarray(f["image"], np.uint8)[:int(f["rowBytes"]) * int(f["height"])].copy()
+        return new(name, **keep)
     fields = _encode(rgba, target)
     if target != source:
         report.add("texture-converted", path, f"{source} texture converted to {target} (rowBytes {fields['rowBytes']})")
     elif int(f.get("byteOrder", 0)) != 0:
         report.add("texture-converted", path, f"little-endian {source} texture written big-endian")
-    t = CATALOGUE.lookup_name(name)
     keep = {k: v for k, v in fields.items() if k in t.all_fields}
     if name == "MipmapTexture":
         keep["useMipmapping"] = 0
