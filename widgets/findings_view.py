@@ -6,7 +6,9 @@ run in full (``deep=True``, as ``3dmf validate`` does; source "validation"),
 and the findings of the latest scene evaluation (source "evaluation": what the
 3D view could not draw faithfully, such as clipped subdivision), which the
 view hands over after every full or incremental evaluation through
-:meth:`FindingsView.show_evaluation`.  Clicking a row
+:meth:`FindingsView.show_evaluation`.  View > Check for Target runs a game profile's check
+(:func:`threedmf.model.targets.check`, :meth:`FindingsView.check_target`; source
+"target: NAME": what that game's loader would refuse or ignore).  Clicking a row
 selects the object it names, so the tree, the 3D view and the property panel
 all go there.  A table model rather than a table widget: files with
 thousands of findings exist.
