@@ -14,6 +14,7 @@ from .errors import WriteError
 from .files import ReadCancelled, read, read_bytes, write, write_bytes, encode, detect_encoding
 from . import safe_write  # the module (its function: threedmf.io.safe_write.safe_write), so patching and imports stay plain
 from .safe_write import HardLinked, OutputRefused, check_output
+from . import resource_fork  # installs the resource-fork reader the model's skeleton check uses
 
 __all__ = ["WriteError", "ReadCancelled", "read", "read_bytes", "write", "write_bytes", "encode", "detect_encoding", "ThreeDMFError", "Finding",
            "safe_write", "check_output", "OutputRefused", "HardLinked"]

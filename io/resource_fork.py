@@ -158,4 +158,8 @@ def read_resource_file(path: str) -> Resources:
         return read_resources(fh.read())
 
 
+from threedmf.model import skeleton as _skeleton  # noqa: E402  (the model's skeleton reader is this parser)
+
+_skeleton.set_resource_reader(read_resources)
+
 __all__ = ["ResourceForkError", "Resources", "unwrap", "locate_fork", "parse_fork", "read_resources", "read_resource_file"]

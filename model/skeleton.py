@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import os
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -148,15 +149,26 @@ def skeleton_from_resources(resources: dict, path: str | None = None) -> Skeleto
     return Skeleton(version, n_limbs, bones, anims, rel_points, path, sorted(set(resources) - known))
 
 
-def load_skeleton(path: str) -> Skeleton:
-    """Read a skeleton file (AppleDouble/AppleSingle/MacBinary or bare fork).
+ResourceReader = Callable[[bytes], dict]
+_resource_reader: list[ResourceReader] = []
 
-    The container and fork parser live in ``threedmf.io.resource_fork`` (pure Python, imports only the
-    model); it is imported here lazily so the model's own import graph stays free of the io package.
+
+def set_resource_reader(reader: ResourceReader) -> None:
+    """Install the container/fork parser (``threedmf.io.resource_fork`` does so when imported).
+
+    The model never imports the io package (the layering rule), so the parser is handed in: importing
+    ``threedmf.io`` (as every file read does) registers it.
     """
-    from threedmf.io.resource_fork import read_resource_file
+    _resource_reader[:] = [reader]
 
-    return skeleton_from_resources(read_resource_file(path), path)
+
+def load_skeleton(path: str) -> Skeleton:
+    """Read a skeleton file (AppleDouble/AppleSingle/MacBinary or bare fork) with the installed reader."""
+    if not _resource_reader:
+        raise SkeletonError("no resource-fork reader installed (import threedmf.io first)")
+    with open(path, "rb") as fh:
+        buf = fh.read()
+    return skeleton_from_resources(_resource_reader[0](buf), path)
 
 
 def find_skeleton(model_path: str) -> str | None:
@@ -468,4 +480,4 @@ _register()
 
 __all__ = ["Skeleton", "Bone", "Animation", "AnimEvent", "SkeletonError", "EngineLimits", "LIMITS",
            "Decomposition", "decompose", "decomposed_point_count", "greedy_merge", "check_skeleton",
-           "SkeletonGuard", "GuardedCommand", "find_skeleton", "load_skeleton", "skeleton_from_resources", "skeleton_hook", "limits_for"]
+           "SkeletonGuard", "GuardedCommand", "find_skeleton", "load_skeleton", "set_resource_reader", "skeleton_from_resources", "skeleton_hook", "limits_for"]
