@@ -24,6 +24,7 @@ FILE_MENU = [
     None,
     ("import", "&Import…", "Ctrl+Shift+I", "interop.import_dialog"),
     ("export", "&Export…", "Ctrl+Shift+E", "interop.export_dialog"),
+    ("save_for_target", "Save for &Target…", None, "target_save.save_dialog"),
     None,
     ("close", "&Close", SK.Close, "close"),
     ("quit", "&Quit", SK.Quit, "quit"),

@@ -35,6 +35,7 @@ from .edit_actions import EditActions
 from .file_ops import FileOps
 from .info_bar import InfoArea
 from .interop_actions import InteropActions
+from .target_save import TargetSave
 from .loader import Loader, LoadProgress
 from .session import Session
 from .settings import Settings
@@ -56,6 +57,7 @@ class MainWindow(QMainWindow):
         self.file_ops = FileOps(self, self.session, self.settings, self.loader, self.autosave)
         self.edit = EditActions(self.session, self, clipboard)
         self.interop = InteropActions(self, self.session)  # File > Import… / Export…
+        self.target_save = TargetSave(self, self.session)  # File > Save for Target… (issue 11)
 
         self.scene_view = SceneView(self.session)
         self.setCentralWidget(self.scene_view)
@@ -109,6 +111,7 @@ class MainWindow(QMainWindow):
         self.property_panel.texture_workbench_requested.connect(self.open_texture_workbench)
         self.file_ops.message.connect(self.show_status)
         self.interop.message.connect(self.show_status)
+        self.target_save.message.connect(self.show_status)
         self.autosave.failed.connect(self.show_status)
         self.scene_view.build_started.connect(partial(self.statusBar().showMessage, "Building view…"))
         self.scene_view.build_finished.connect(self.statusBar().clearMessage)

@@ -101,3 +101,60 @@ def test_usage_errors(tmp_path, capsys):
     assert info.value.code == 2
     code, out, err = run(capsys, "convert", src, tmp_path / "o.3dmf", "--profile", "pomme")
     assert code == 0 and "1 tessellated" in out and Path(tmp_path / "o.3dmf").exists()
+
+
+# -- File > Save for Target… (the editor's side; skipped without Qt) --------------------------------------------
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    pytest.importorskip("PySide6.QtWidgets")
+    pytest.importorskip("pyvistaqt")
+    from tests.conftest import main_window
+
+    w = main_window(tmp_path)
+    errors: list[str] = []
+    w.target_save.show_error = lambda title, text: errors.append(text)
+    w.errors = errors
+    w.file_ops.ask_save = lambda name: "discard"
+    yield w
+    w.close()
+    w.deleteLater()
+
+
+@pytest.mark.gui
+@pytest.mark.corpus
+def test_save_for_target_shows_the_changes_first_and_writes_the_converted_document(qtbot, window, corpus_dir, tmp_path):
+    from tests.conftest import open_and_wait
+
+    src = corpus_dir / "jwwalker_Quesa__Quesa_Logo.3dmf"
+    if not src.exists():
+        pytest.skip("Quesa_Logo not in the corpus")
+    open_and_wait(qtbot, window, src)
+    asked = []
+    target = tmp_path / "logo.3dmf"
+    window.target_save.choose_path = lambda: str(target)
+    window.target_save.ask = lambda parent, path, summary, changes: asked.append((summary, changes)) or False
+    window.actions_by_name["save_for_target"].trigger()
+    assert len(asked) == 1 and not target.exists()  # Cancel writes nothing
+    summary, changes = asked[0]
+    assert summary.startswith("jwwalker_Quesa__Quesa_Logo.3dmf -> pomme: ") and any("Torus" in c for c in changes)
+    window.target_save.ask = lambda *a: True
+    window.actions_by_name["save_for_target"].trigger()
+    assert target.exists() and not refuses(check(read(target), POMME))
+    assert window.session.doc.path == str(src) or Path(window.session.doc.path) == src  # the open document is untouched
+    assert window.errors == []
+
+
+@pytest.mark.gui
+def test_save_for_target_refuses_a_lines_only_document_with_one_line(qtbot, window, tmp_path):
+    from tests.conftest import open_and_wait
+
+    src = tmp_path / "lines.3dmf"
+    doc = Document()
+    doc.roots.append(new("Line", vertices=np.array([[0, 0, 0], [1, 1, 1]], np.float32)))
+    write(doc, src, encoding="binary")
+    open_and_wait(qtbot, window, src)
+    assert window.target_save.save_to(tmp_path / "out.3dmf", confirm=False) is False
+    assert len(window.errors) == 1 and "nothing drawable as triangles" in window.errors[0]
+    assert not (tmp_path / "out.3dmf").exists()
