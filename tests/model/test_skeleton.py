@@ -189,3 +189,41 @@ def test_missing_resources_are_named() -> None:
     hedr["Bone"] = {1000: (None, bytes(10))}
     with pytest.raises(SkeletonError, match="10 bytes, 84 needed"):
         skeleton_from_resources(hedr)
+
+
+@pytest.mark.corpus
+def test_engine_limits_are_errors(corpus_dir: Path) -> None:
+    import dataclasses
+
+    doc = read(str(corpus_dir / "jorio_Bugdom__Foot.3dmf"))
+    skel = load_skeleton(str(corpus_dir / "skeletons" / "jorio_Bugdom__Foot.skeleton.rsrc"))
+    many = dataclasses.replace(skel, bones=skel.bones * 7)  # 21 joints: MAX_JOINTS is 20
+    assert any("21 joints" in f.message and f.severity == ERROR for f in check_skeleton(doc, many))
+    anim = dataclasses.replace(skel.animations[0], keyframe_counts=np.full(3, 16))
+    frames = dataclasses.replace(skel, animations=[anim])
+    assert any("16 key frames" in f.message for f in check_skeleton(doc, frames))
+    old = dataclasses.replace(skel, version=0x0100)
+    assert any("0x0100" in f.message for f in check_skeleton(doc, old))
+
+
+@pytest.mark.corpus
+def test_validate_cli_reports_a_merged_point(corpus_dir: Path, tmp_path: Path) -> None:
+    """``3dmf validate --target pomme`` on a model whose points no longer match its skeleton: exit 1, one line."""
+    import subprocess
+    import sys
+
+    from threedmf.io import write
+
+    doc = read(str(corpus_dir / "jorio_Bugdom__Foot.3dmf"))
+    path, row, other = _singleton_leader(doc)
+    History(doc).push(SetArrayElements(path, "points", [row], doc.node_at(path)["points"][other][None, :]))
+    write(doc, str(tmp_path / "Foot.3dmf"))
+    shutil.copy(corpus_dir / "skeletons" / "jorio_Bugdom__Foot.skeleton.rsrc", tmp_path / "Foot.skeleton.rsrc")
+    run = subprocess.run([sys.executable, "-m", "threedmf.editor.cli", "validate", "--target", "pomme",
+                          str(tmp_path / "Foot.3dmf")], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 1, run.stdout + run.stderr
+    assert "Reference Model has changed! The TriMesh points merge into 273 decomposed points" in run.stdout + run.stderr
+    shutil.copy(corpus_dir / "jorio_Bugdom__Foot.3dmf", tmp_path / "Foot.3dmf")
+    ok = subprocess.run([sys.executable, "-m", "threedmf.editor.cli", "validate", "--target", "pomme",
+                         str(tmp_path / "Foot.3dmf")], capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0, ok.stdout + ok.stderr
