@@ -298,6 +298,13 @@ def cmd_info(args) -> int:
         out.append(f"toc:       entry type {doc.toc.entry_type}, {doc.toc.chained} table(s)")
     if doc.trailing:
         out.append(f"trailing:  {len(doc.trailing):,} bytes after the last object (kept on binary save)")
+    if doc.encoding == "binary":  # the game ports' numbering (binary is all they read): what a modder edits
+        from threedmf.model.targets import models as game_models
+
+        numbered = game_models(doc)
+        if numbered:
+            shown = ", ".join(f"{m.index}={m.path}" for m in numbered[:8]) + (", …" if len(numbered) > 8 else "")
+            out.append(f"models:    {len(numbered)} as the Pangea game ports number them ({shown})")
     scene = _evaluate(doc, args.file)
     world = scene.bounds() if scene is not None else None  # what is drawn, transforms applied
     bounds = world or document_bounds(doc)

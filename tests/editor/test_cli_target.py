@@ -153,3 +153,10 @@ def test_the_game_folder_passes_in_one_call(capsys):
     assert all(e["errors"] == 0 for e in data["files"])
     code, out = run(capsys, "validate", "--target", "pomme", "-q", *GAME)
     assert code == 0 and out == ""
+
+
+def test_info_names_the_models_as_the_game_numbers_them(files, capsys):
+    code, out = run(capsys, "info", files["box"])
+    assert code == 0
+    (line,) = [ln for ln in out.splitlines() if ln.startswith("models:")]
+    assert "1 as the Pangea game ports number them (0=0/m0)" in line
