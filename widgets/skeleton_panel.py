@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import os
 
-from PySide6.QtCore import Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import QCheckBox, QLabel, QSplitter, QTreeWidget, QTreeWidgetItem, QVBoxLayout, QWidget
-from PySide6.QtCore import Qt
 
 from threedmf.model.findings import ERROR, WARNING, Finding
 from threedmf.model.skeleton import Skeleton, SkeletonGuard, find_skeleton, load_skeleton
@@ -117,7 +116,6 @@ class SkeletonPanel(QWidget):
         if self.guard.doc is not self.session.doc:
             return  # a replaced document: reload() follows
         found = self.guard.findings()
-        have = self.guard.reference.num_points if not found else None
         bad = [f for f in found if f.severity in (ERROR, WARNING)]
         name = os.path.basename(self.skeleton.path or "skeleton")
         expected = self.skeleton.reference_point_count
@@ -126,8 +124,7 @@ class SkeletonPanel(QWidget):
             self.warning.emit(f"Skeleton: {bad[0].message}")
         else:
             self.summary.setText(f"{name}: {len(self.skeleton.bones)} bones, {len(self.skeleton.animations)} "
-                                 f"animations; {have if have is not None else expected} decomposed points "
-                                 f"= {expected} in RelP")
+                                 f"animations; {expected} decomposed points = {expected} in RelP")
         self._publish(found)
 
     def _publish(self, found: list[Finding]) -> None:
