@@ -294,7 +294,10 @@ class _Walker:
             return
         handler = getattr(self, "on_" + name, None)
         if handler is not None:
-            handler(node, path)
+            try:
+                handler(node, path)
+            except (TypeError, ValueError, OverflowError) as exc:  # a field of the wrong kind (an edit, a script)
+                self.report("undecoded", f"{name} has a field the loader cannot read ({exc})", path, node)
 
     # -- per object -----------------------------------------------------------
     def on_TriMesh(self, node: Node, path: Path) -> None:

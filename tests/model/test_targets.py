@@ -234,3 +234,12 @@ def test_a_group_is_refused_exactly_when_it_holds_an_object_the_loader_lacks(kin
     assert refuses(found) == any(k in _REFUSED_MEMBERS for k in kinds)
     refused_paths = sorted(f.path for f in found if rules([f]) == {"object"})
     assert refused_paths == sorted(f"0/m{i}" for i, k in enumerate(kinds) if k in _REFUSED_MEMBERS)
+
+
+def test_a_field_of_the_wrong_kind_is_a_finding_not_a_crash():
+    doc = game_model()
+    tex = doc.node_at("0/m0/c1/c1/c1")
+    assert tex.type_name == "MipmapTexture"
+    tex.fields["pixelType"] = "not a number"
+    found = check(doc, POMME)
+    assert [f.path for f in found if rule_of(f) == "undecoded"] == ["0/m0/c1/c1/c1"]
