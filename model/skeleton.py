@@ -415,6 +415,14 @@ class SkeletonGuard:
         self.keep_valid = keep_valid
         self.reference = decompose(doc)
 
+    def rebase(self) -> bool:
+        """Take the document's current decomposition as the one to keep, if its count matches the skeleton."""
+        now = decompose(self.doc)
+        if now.num_points != self.skeleton.reference_point_count:
+            return False
+        self.reference = now
+        return True
+
     def findings(self) -> list[Finding]:
         """Everything :func:`check_skeleton` reports for the document now, against the reference assignment."""
         return check_skeleton(self.doc, self.skeleton, reference=self.reference, source_path=self.source_path)

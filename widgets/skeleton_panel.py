@@ -63,8 +63,11 @@ class SkeletonPanel(QWidget):
         return self.guard.wrap(command) if self.guard is not None else command
 
     def _toggled(self, on: bool) -> None:
+        """Turning the guard on keeps the model as it is now, if that state still matches the skeleton."""
         if self.guard is not None:
             self.guard.keep_valid = on
+            if on:
+                self.guard.rebase()
 
     # -- loading -------------------------------------------------------------------------------------------
     def reload(self) -> None:

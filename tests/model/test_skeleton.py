@@ -227,3 +227,16 @@ def test_validate_cli_reports_a_merged_point(corpus_dir: Path, tmp_path: Path) -
     ok = subprocess.run([sys.executable, "-m", "threedmf.editor.cli", "validate", "--target", "pomme",
                          str(tmp_path / "Foot.3dmf")], capture_output=True, text=True, timeout=120)
     assert ok.returncode == 0, ok.stdout + ok.stderr
+
+
+@pytest.mark.corpus
+def test_rebase_only_to_a_matching_state(corpus_dir: Path) -> None:
+    doc = read(str(corpus_dir / "jorio_Bugdom__Foot.3dmf"))
+    skel = load_skeleton(str(corpus_dir / "skeletons" / "jorio_Bugdom__Foot.skeleton.rsrc"))
+    guard = SkeletonGuard(doc, skel)
+    path, row, other = _singleton_leader(doc)
+    hist = History(doc)
+    hist.push(SetArrayElements(path, "points", [row], doc.node_at(path)["points"][other][None, :]))
+    assert not guard.rebase() and guard.broken() is not None  # a broken state is never the one kept
+    hist.undo()
+    assert guard.rebase() and guard.broken() is None
