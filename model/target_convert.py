@@ -170,6 +170,12 @@ def _document_changes(doc: Document, profile: Profile, report: ConversionReport)
         if dropped and path[:len(dropped[-1])] == dropped[-1]:
             continue  # a part of an object already listed (a camera's placement, a light's data)
         name = node.type_name
+        if name == "AttributeSet" and (len(path) == 1 or path[-1].startswith("m")):
+            lost = sorted({c.type_name for c in node.children} - set(profile.attribute_set_children))
+            report.add("attribute-pushed-down", _p(path), "AttributeSet of a group or sequence written onto each mesh it applies to"
+                       + (f" ({', '.join(lost)} not read by {profile.name})" if lost else ""))
+            dropped.append(tuple(path))
+            continue
         if name in ("TriMesh", "AttributeArray", "AttributeSet", "Reference") or name in profile.attribute_set_children:
             continue
         if name == "ShaderUVTransform":

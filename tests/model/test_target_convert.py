@@ -211,3 +211,53 @@ def test_a_lines_only_document_is_refused_in_one_line():
     with pytest.raises(TargetConversionError) as info:
         convert_for_target(doc, POMME)
     assert str(info.value) == "nothing drawable as triangles for pomme (the file draws only lines)"
+
+
+def test_a_shader_uv_transform_is_baked_into_the_uvs_and_clamp_modes_kept():
+    rgba = np.full((2, 2, 4), 255, np.uint8)
+    tex = new("PixmapTexture", width=2, height=2, rowBytes=8, pixelSize=32, pixelType=0, bitOrder=0, byteOrder=0,
+              image=rgba.reshape(-1).copy())
+    matrix = (2.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.25, 0.5, 1.0)  # scale u by 2, v by 3, then move by (0.25, 0.5)
+    shader = new("TextureShader", children=[new("Shader", uBoundary=1, vBoundary=0),
+                                            new("ShaderUVTransform", matrix=matrix), tex])
+    uvs = np.array([[0, 0], [1, 0], [0, 1]], np.float32)
+    mesh = new("TriMesh", triangles=np.array([[0, 1, 2]], np.uint32), points=np.eye(3, dtype=np.float32),
+               numVertexAttributeTypes=1,
+               children=[new("AttributeArray", attributeType=2, reserved=0, positionOfArray=2, positionInArray=0,
+                             useArrayFlag=0, values=uvs),
+                         new("AttributeSet", children=[shader])])
+    doc = Document()
+    doc.roots.append(mesh)
+    out, report = convert_for_target(doc, POMME)
+    back = read_bytes(write_bytes(out))
+    assert not refuses(check(back, POMME))
+    got = _arrays(_meshes(back)[0])[(2, 2)]
+    expected = np.hstack([uvs, np.ones((3, 1))]) @ np.asarray(matrix).reshape(3, 3)
+    assert np.allclose(got, expected[:, :2], atol=1e-6)
+    assert [n.type_name for n in back.nodes() if n.type_name == "ShaderUVTransform"] == []
+    shaders = [n for n in back.nodes() if n.type_name == "Shader"]
+    assert [(int(s.fields["uBoundary"]), int(s.fields["vBoundary"])) for s in shaders] == [(1, 0)]
+    assert any(c.kind == "uv-transform-baked" for c in report.changes)
+
+
+def test_group_attributes_are_pushed_down_and_each_member_group_stays_one_model():
+    tint = new("AttributeSet", children=[new("DiffuseColor", diffuseColor=(1.0, 0.0, 0.0)),
+                                         new("TransparencyColor", transparency=(0.5, 0.25, 0.75))])
+    first = new("DisplayGroup", members=[tint, new("Box"), new("Ellipsoid")])
+    second = new("DisplayGroup", members=[new("Cone")])
+    outer = new("DisplayGroup", members=[first, second])
+    doc = Document()
+    doc.roots.append(outer)
+    out, report = convert_for_target(doc, POMME)
+    back = read_bytes(write_bytes(out))
+    assert not refuses(check(back, POMME))
+    numbered = models(back)
+    assert len(numbered) == report.counts["models"] == 2 and [len(m.meshes) for m in numbered][0] == 2
+    sets = [c for m in _meshes(back) for c in m.children if c.type_name == "AttributeSet"]
+    first_two = [{k.type_name: k.fields for k in s.children} for s in sets[:2]]
+    for kids in first_two:
+        assert np.allclose(kids["DiffuseColor"]["diffuseColor"], (1.0, 0.0, 0.0))
+        t = np.asarray(kids["TransparencyColor"]["transparency"])
+        assert np.allclose(t, t[0])  # grey, as the loader reads one value
+    assert "TransparencyColor" not in {k.type_name for k in sets[2].children}
+    assert any(c.kind == "attribute-pushed-down" for c in report.changes)
