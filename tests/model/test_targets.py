@@ -5,7 +5,6 @@ game's parser would stop at.  Real game files come from the shared corpus (skipp
 """
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
