@@ -200,6 +200,11 @@ def _document_changes(doc: Document, profile: Profile, report: ConversionReport)
             dropped.append(tuple(path))
 
 
+#: Containers one level down that start a model in the loader and survive the conversion (a camera's or a
+#: light's container starts one too in the loader, but they are dropped, so they do not number models here).
+_STARTS_MODEL = frozenset({"attribute-set", "group", "geometry", "shader"})
+
+
 def _deref(node: Node | None) -> Node | None:
     while isinstance(node, Ref):
         node = node.target
@@ -210,7 +215,8 @@ def _model_index(doc: Document) -> tuple[dict[tuple[int, ...], int], int]:
     """Which model each top-level object (or member of a top-level group) belongs to, as the game groups them.
 
     Pomme's loader starts a new model at every container or group one level below the top (the members
-    of the file's outer group); anything else joins the model before it (or the first one).  Returns
+    of the file's outer group, or the children of a top-level object that have children of their own, such
+    as a TriMesh's AttributeSet with its colour); anything else joins the model before it (or the first one).  Returns
     {(root,) or (root, member): model number} and the number of models.
     """
     assign: dict[tuple[int, ...], int] = {}
@@ -220,13 +226,17 @@ def _model_index(doc: Document) -> tuple[dict[tuple[int, ...], int], int]:
         if node is not None and node.members is not None:
             for j, member in enumerate(node.members):
                 m = _deref(member)
-                if m is not None and (m.members is not None or m.children):
+                if m is not None and (m.members is not None or m.children) and m.category in _STARTS_MODEL:
                     model += 1
                 model = max(model, 0)
                 assign[(i, j)] = model
-        else:
+        else:  # a top-level object: joins the current model; a container among its children starts the next
             model = max(model, 0)
             assign[(i,)] = model
+            for child in getattr(node, "children", None) or ():
+                c = _deref(child)
+                if c is not None and c.category in _STARTS_MODEL and (c.children or c.members is not None):
+                    model += 1
     return assign, model + 1
 
 

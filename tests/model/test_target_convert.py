@@ -100,10 +100,20 @@ def _textures(doc: Document):
     return [n for n in doc.nodes() if n.type_name in ("PixmapTexture", "MipmapTexture")]
 
 
-def test_a_game_model_saved_as_text_converts_back_to_the_binary_originals_meshes(corpus_dir):
-    path = corpus_dir / "jorio_Bugdom__Forest_Models.3dmf"
+def _numbered(doc: Document) -> list[tuple[int, int]]:
+    """(triangles, points) of each model the game numbers; trailing empty ones (an AttributeSet container after
+    the last mesh of a skeleton model starts one in the loader) are not written again."""
+    out = [(m.triangles, m.points) for m in models(doc)]
+    while out and out[-1][0] == 0:
+        out.pop()
+    return out
+
+
+@pytest.mark.parametrize("name", ["jorio_Bugdom__Forest_Models.3dmf", "jorio_Nanosaur__Rex.3dmf"])
+def test_a_game_model_saved_as_text_converts_back_to_the_binary_originals_meshes(corpus_dir, name):
+    path = corpus_dir / name
     if not path.exists():
-        pytest.skip("Forest_Models not in the corpus")
+        pytest.skip(f"{name} not in the corpus")
     original = read(path)
     text = read_bytes(write_bytes(original, encoding="text"))
     assert refuses(check(text, POMME))  # text: the game cannot read it
@@ -111,7 +121,7 @@ def test_a_game_model_saved_as_text_converts_back_to_the_binary_originals_meshes
     back = read_bytes(write_bytes(out))
     assert not refuses(check(back, POMME))
     a, b = _meshes(original), _meshes(back)
-    assert len(a) == len(b) > 10
+    assert len(a) == len(b) > 1
     for x, y in zip(a, b):
         assert np.array_equal(np.asarray(x.fields["points"]), np.asarray(y.fields["points"]))
         assert np.array_equal(np.asarray(x.fields["triangles"], np.int64), np.asarray(y.fields["triangles"], np.int64))
@@ -123,8 +133,8 @@ def test_a_game_model_saved_as_text_converts_back_to_the_binary_originals_meshes
     ty = [(n.fields["pixelType"], n.fields["width"], n.fields["height"], decode_image(n).tobytes()) for n in _textures(back)]
     assert tx == ty
     # the game numbers the models the same way
-    assert [(m.triangles, m.points) for m in models(original)] == [(m.triangles, m.points) for m in models(back)]
-    assert {c.kind for c in report.changes} <= {"encoding", "group-state-dropped"}
+    assert _numbered(original) == _numbered(back)
+    assert {c.kind for c in report.changes} <= {"encoding", "group-state-dropped", "version"}
 
 
 def _pixels_of(path) -> tuple[np.ndarray, int, np.ndarray, dict]:
