@@ -5,10 +5,12 @@ The corpus is the real one (``../shared/corpus``); the tests skip without it.
 """
 from __future__ import annotations
 
-import re
+import os
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from threedmf.io import read, read_bytes, write_bytes
 from threedmf.model import new
@@ -18,7 +20,7 @@ from threedmf.model.scene.pixels import decode_image
 from threedmf.model.target_convert import ConversionReport, TargetConversionError, convert_for_target
 from threedmf.model.targets import POMME, check, models, refuses
 
-pytestmark = pytest.mark.corpus
+
 
 
 def _corpus(corpus_dir):
@@ -271,3 +273,36 @@ def test_group_attributes_are_pushed_down_and_each_member_group_stays_one_model(
         assert np.allclose(t, t[0])  # grey, as the loader reads one value
     assert "TransparencyColor" not in {k.type_name for k in sets[2].children}
     assert any(c.kind == "attribute-pushed-down" for c in report.changes)
+
+
+_SCALE = max(1, int(os.environ.get("THREEDMF_FUZZ_SCALE", "1") or 1))
+
+
+@settings(max_examples=15 * _SCALE, deadline=None)
+@given(n_points=st.integers(3, 12), n_tris=st.integers(1, 16), seed=st.integers(0, 2**31 - 1),
+       flat=st.booleans(), offset=st.floats(-100, 100, allow_nan=False))
+def test_property_any_mesh_with_face_colours_and_a_transform_keeps_its_look(n_points, n_tris, seed, flat, offset):
+    """A TriMesh with per-face colours under a Translate and an InterpolationStyle: same triangles (moved),
+    every corner coloured as its face, the output passes the check."""
+    rng = np.random.default_rng(seed)
+    pts = rng.normal(size=(n_points, 3)).astype(np.float32)
+    tris = rng.integers(0, n_points, size=(n_tris, 3)).astype(np.uint32)
+    colors = rng.random((n_tris, 3)).astype(np.float32)
+    mesh = new("TriMesh", triangles=tris, points=pts, numTriangleAttributeTypes=1,
+               children=[new("AttributeArray", attributeType=5, reserved=0, positionOfArray=0, positionInArray=0,
+                             useArrayFlag=0, values=colors)])
+    doc = Document()
+    doc.roots.extend([new("Translate", translate=(float(offset), 0.0, 0.0)),
+                      new("InterpolationStyle", interpolation=0 if flat else 1), mesh])
+    out, report = convert_for_target(doc, POMME)
+    back = read_bytes(write_bytes(out))
+    assert not refuses(check(back, POMME))
+    (got,) = _meshes(back)
+    arrays = _arrays(got)
+    t = np.asarray(got.fields["triangles"], np.int64).reshape(-1, 3)
+    p = np.asarray(got.fields["points"], np.float64)
+    assert len(t) == n_tris
+    moved = pts.astype(np.float64)[tris.astype(np.int64)] + [offset, 0, 0]
+    assert np.allclose(p[t], moved, atol=1e-4 * (1 + abs(offset)))
+    assert np.allclose(arrays[(5, 2)][t], colors[:, None, :], atol=1e-6)
+    assert (3, 2) in arrays and np.isfinite(arrays[(3, 2)]).all()
