@@ -44,7 +44,7 @@ _DEFAULT_ARRAYS = frozenset({(_ARRAY_CODE["ShadingUV"], _VERTEX), (_ARRAY_CODE["
                              (_ARRAY_CODE["Normal"], _VERTEX), (_ARRAY_CODE["DiffuseColor"], _VERTEX),
                              (_ARRAY_CODE["Normal"], _FACE)})
 #: Node categories and the change kind recorded when an object of it is not written.
-_DROPPED_KIND = {"transform": "transform-baked", "geometry": "tessellated", "string": "name-dropped",
+_DROPPED_KIND = {"transform": "transform-baked", "geometry": "geometry", "string": "name-dropped",
                  "element": "element-dropped", "style": "style-dropped", "light": "light-dropped",
                  "light-part": "light-dropped", "camera": "camera-dropped", "camera-part": "camera-dropped",
                  "unknown": "unknown-dropped", "renderer": "renderer-dropped", "view": "view-dropped",
@@ -116,10 +116,15 @@ def convert_for_target(doc: Document, profile: Profile, *, source: str = "") -> 
         what = f"only {' and '.join(kinds)}" if kinds else "nothing"
         raise TargetConversionError(f"nothing drawable as triangles for {profile.name} (the file draws {what})")
     _header_changes(doc, report)
-    _document_changes(doc, profile, report)
+    drawn = {tuple(it.path) for it in scene.items}
+    _document_changes(doc, profile, report, drawn)
+    tessellated: set[tuple[str, ...]] = set()
     for item in scene.items:
         if item.kind != "triangles":
             report.add(f"{item.kind}-dropped", _p(item.path), f"{item.type_name} draws {item.kind}, which the game does not read")
+        elif item.type_name != "TriMesh" and tuple(item.path) not in tessellated:
+            tessellated.add(tuple(item.path))
+            report.add("tessellated", _p(item.path), f"{item.type_name} written as the renderer's triangles")
     builder = _Builder(profile, report, sources)
     assign, n_models = _model_index(doc)
     models: list[list[Node]] = [[] for _ in range(n_models)]
@@ -163,8 +168,9 @@ def _header_changes(doc: Document, report: ConversionReport) -> None:
         report.add("flags", "", f"flags {doc.flags} written as Normal (0)")
 
 
-def _document_changes(doc: Document, profile: Profile, report: ConversionReport) -> None:
-    """Every object of the input the output does not carry as it is, by its category."""
+def _document_changes(doc: Document, profile: Profile, report: ConversionReport, drawn: set[tuple[str, ...]]) -> None:
+    """Every object of the input the output does not carry as it is, by its category (geometry the scene
+    draws is listed from the scene: tessellated, or dropped as lines/points)."""
     dropped: list[tuple[str, ...]] = []
     for path, node in doc.walk():
         if dropped and path[:len(dropped[-1])] == dropped[-1]:
@@ -189,10 +195,13 @@ def _document_changes(doc: Document, profile: Profile, report: ConversionReport)
             if category == "group" or name in profile.objects:
                 continue  # groups are rebuilt per model
             kind = "dropped"
-        if kind == "tessellated" and name == "TriMesh":
+        if category == "geometry":
+            if name != "TriMesh" and tuple(path) not in drawn and not any(
+                    d[:len(path)] == tuple(path) for d in drawn):
+                report.add("geometry-dropped", _p(path), f"{name} draws nothing (empty, damaged or hidden)")
+            dropped.append(tuple(path))  # its parts (a Cone's Caps, a Mesh's corners) go with it
             continue
         detail = {"transform-baked": f"{name} baked into points and normals",
-                  "tessellated": f"{name} written as the renderer's triangles",
                   "attribute-pushed-down": f"{name} not read by the game; kept only where it shows as colour",
                   }.get(kind, f"{name} dropped")
         report.add(kind, _p(path), detail)
