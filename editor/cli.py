@@ -544,6 +544,10 @@ def _convert_for_profile(args) -> int:
     except TargetConversionError as exc:
         print(f"3dmf: error: {args.input}: {exc}", file=sys.stderr)
         return EXIT_ERRORS
+    except Exception as exc:  # a defect to report, still one line
+        print(f"3dmf: error: {args.input}: the conversion for {profile.name} failed ({type(exc).__name__}: {exc})",
+              file=sys.stderr)
+        return EXIT_ERRORS
     report.output = str(dst)
     try:
         notes = write(out, dst, encoding="binary", byteorder="big", inputs=(args.input,), force=args.force)
