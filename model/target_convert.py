@@ -438,10 +438,11 @@ class _Builder:
 
 
 def _rows(values, n: int) -> np.ndarray | None:
+    """``values`` as float64 when it has one row per point (a draw item's optional per-point data), else None."""
     if values is None:
         return None
     a = np.asarray(values, np.float64)
-    return a if a.ndim == 2 and len(a) == n else (a if a.ndim == 1 and len(a) == n else None)
+    return a if a.ndim in (1, 2) and len(a) == n else None
 
 
 def _face_normals(pts: np.ndarray, cells: np.ndarray) -> np.ndarray:
