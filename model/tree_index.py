@@ -46,12 +46,145 @@ def node_text(node: Node, definition: Path | None = None) -> str:
             return f"Reference → unresolved #{node.ref_id}"
         where = f"defined at {format_path(definition)}" if definition else "not defined in this document"
         return f"Reference → {t.type_name}{_label(t)} ({where})"
+    if node.members is not None:
+        cached = _TEXTS.get(id(node))
+        if cached is not None and cached[0] is node:
+            return cached[1]
+        text = _group_text(node)
+        _TEXTS[id(node)] = (node, text)
+        return text
     summary = describe(node)
     return f"{node.type_name}{_label(node)}" + (f" — {summary}" if summary else "")
 
 
 def _label(node: Node) -> str:
     return f" '{node.label}'" if node.label else ""
+
+
+#: id(group) -> (group, row text): a group's text sums its whole subtree, so it is made once per node and
+#: kept until :func:`forget_texts` (the Session calls it on every change event and on a new document).
+_TEXTS: dict[int, tuple[Node, str]] = {}
+NAME_ELEMENT = "Apple Computer, Inc.:NameElement"
+
+
+def forget_texts() -> None:
+    """Drop the cached group row texts (after any edit: a change deep inside alters its ancestors' counts)."""
+    _TEXTS.clear()
+
+
+def name_of(node: Node) -> str | None:
+    """The name a person gave ``node``: its NameElement's string (UTF-8, else Mac Roman), else None."""
+    for child in node.children:
+        if child.type is None or child.type.name != NAME_ELEMENT:
+            continue
+        for s in child.children:
+            value = s.fields.get("string") if s.type is not None else None
+            if isinstance(value, (bytes, bytearray)):
+                raw = bytes(value).split(b"\0", 1)[0]
+                try:
+                    return raw.decode("utf-8")
+                except UnicodeDecodeError:
+                    return raw.decode("mac_roman")
+            if isinstance(value, str):
+                return value
+    return None
+
+
+def geometry_counts(node: Node) -> tuple[dict[str, int], int]:
+    """(geometries by type name in order of first appearance, triangles) under a group, references followed.
+
+    Triangles are the TriMeshes' ``numTriangles`` plus one per Triangle: the
+    numbers a modder compares with the game's budget; other geometry is
+    counted but not tessellated here (that would cost a scene evaluation).
+    """
+    kinds: dict[str, int] = {}
+    triangles = 0
+    stack = [node]
+    seen: set[int] = set()
+    while stack:
+        n = stack.pop()
+        if isinstance(n, Ref):
+            n = n.target
+            if n is None or id(n) in seen:
+                continue
+            seen.add(id(n))
+        t = n.type
+        if t is not None and t.category == "geometry":
+            kinds[t.name] = kinds.get(t.name, 0) + 1
+            if t.name == "TriMesh":
+                count = n.fields.get("numTriangles")
+                triangles += int(count) if isinstance(count, (int, np.integer)) else 0
+            elif t.name == "Triangle":
+                triangles += 1
+        if n.members:
+            stack.extend(reversed(n.members))
+    return kinds, triangles
+
+
+def _plural(word: str, n: int) -> str:
+    if n == 1:
+        return word
+    return word + ("es" if word.endswith(("s", "sh", "ch", "x")) else "s")
+
+
+def _group_text(node: Node) -> str:
+    """``DisplayGroup 'Ant' — 3 TriMeshes, 1,204 triangles`` or ``DisplayGroup — TriMesh ×3, 1,204 triangles``.
+
+    Named (NameElement, else label): the name and how many geometries;
+    unnamed: named by its first geometry type (and the next one), so a bank
+    of models reads as a list of what each model is.
+    """
+    kinds, triangles = geometry_counts(node)
+    name = name_of(node) or node.label
+    head = f"{node.type_name} '{name}'" if name else node.type_name
+    if not kinds:
+        summary = describe(node)
+        return head + (f" — {summary}" if summary else (" — empty" if not node.members else ""))
+    total = sum(kinds.values())
+    if name:
+        only = next(iter(kinds)) if len(kinds) == 1 else None
+        parts = [f"{total:,} {_plural(only, total) if only else ('geometry' if total == 1 else 'geometries')}"]
+    else:
+        listed = list(kinds.items())
+        parts = [", ".join(f"{k} ×{v:,}" for k, v in listed[:2])]
+        rest = sum(v for _, v in listed[2:])
+        if rest:
+            parts[0] += f" + {rest:,} more"
+    if triangles:
+        parts.append(f"{triangles:,} {_plural('triangle', triangles)}")
+    return f"{head} — {', '.join(parts)}"
+
+
+_DRAWN = frozenset({"geometry", "group"})
+
+
+def isolating_hidden(doc: Document, paths: list[Path]) -> set[Path]:
+    """The hidden set that shows only ``paths`` (and what is inside them): every sibling along their ancestry.
+
+    Only the rows next to the kept paths are listed (a model bank of N
+    models isolating one hides N-1 paths), never the whole tree.
+    """
+    keep = {tuple(p) for p in paths}
+    ancestors: set[Path] = set()
+    for p in keep:
+        for i in range(len(p)):
+            a = p[:i]
+            if not any(a[:k] in keep for k in range(1, len(a) + 1)):
+                ancestors.add(a)
+    hidden: set[Path] = set()
+    for a in ancestors:
+        if a:
+            node = doc.node_at(a)
+            rows = rows_of(node)
+        else:
+            node, rows = None, doc.roots
+        for r, row in enumerate(rows):
+            if not (isinstance(row, Ref) or (row.type is not None and row.type.category in _DRAWN)):
+                continue  # a transform, style or attribute draws nothing itself: hiding it would only mislead the tree
+            child = a + (row_step(node, r),)
+            if child not in keep and child not in ancestors:
+                hidden.add(child)
+    return hidden
 
 
 @dataclass(frozen=True)

@@ -98,3 +98,57 @@ def test_row_text_names_a_references_definition():
     assert node_text(d.node_at("1/m1"), ("0",)) == "Reference → Box 'crate' (defined at 0)"
     assert node_text(d.node_at("1/m1")) == "Reference → Box 'crate' (not defined in this document)"
     assert node_text(d.roots[0]).startswith("Box 'crate'")
+
+
+def _trimesh(triangles: int):
+    return new("TriMesh", numTriangles=triangles)
+
+
+def test_group_rows_name_the_group_and_count_its_geometry():
+    from threedmf.model.tree_index import forget_texts, node_text
+
+    named = new("DisplayGroup", children=[new("Apple Computer, Inc.:NameElement", children=[new("CString", string=b"Ant")])],
+                members=[_trimesh(1000), _trimesh(200), new("Translate"), _trimesh(4)])
+    labelled = new("DisplayGroup", members=[new("Box"), new("Triangle")])
+    labelled.label = "crates"
+    plain = new("DisplayGroup", members=[_trimesh(2), new("DisplayGroup", members=[_trimesh(3), new("Box")]), new("Cone")])
+    forget_texts()
+    assert node_text(named) == "DisplayGroup 'Ant' — 3 TriMeshes, 1,204 triangles"
+    assert node_text(labelled) == "DisplayGroup 'crates' — 2 geometries, 1 triangle"
+    assert node_text(plain) == "DisplayGroup — TriMesh ×2, Box ×1 + 1 more, 5 triangles"
+    assert node_text(new("DisplayGroup", members=[])) == "DisplayGroup — empty"
+
+
+def test_group_row_text_is_cached_per_node_until_forgotten():
+    from threedmf.model.tree_index import forget_texts, node_text
+
+    group = new("DisplayGroup", members=[_trimesh(2)])
+    forget_texts()
+    assert node_text(group) == "DisplayGroup — TriMesh ×1, 2 triangles"
+    group.members.append(_trimesh(5))
+    assert node_text(group) == "DisplayGroup — TriMesh ×1, 2 triangles"  # cached: no walk per paint
+    forget_texts()  # what the Session does on every change event
+    assert node_text(group) == "DisplayGroup — TriMesh ×2, 7 triangles"
+    twin = new("DisplayGroup", members=[_trimesh(2)])
+    assert node_text(twin) == "DisplayGroup — TriMesh ×1, 2 triangles"  # equal nodes are cached apart (identity)
+
+
+def test_group_counts_follow_references_once():
+    from threedmf.model.tree_index import forget_texts, node_text
+
+    mesh = _trimesh(10)
+    forget_texts()
+    group = new("DisplayGroup", members=[Ref(mesh), Ref(mesh)])
+    assert node_text(group) == "DisplayGroup — TriMesh ×1, 10 triangles"
+
+
+def test_isolating_hides_only_the_drawn_siblings_along_the_ancestry():
+    from threedmf.model.tree_index import isolating_hidden
+
+    bank = new("DisplayGroup", children=[new("DisplayGroupState")],
+               members=[new("DisplayGroup", members=[new("Box"), new("Cone")]) for _ in range(4)])
+    d = Document(roots=[new("Translate"), bank, new("Triangle")])
+    assert isolating_hidden(d, [("1", "m2")]) == {("1", "m0"), ("1", "m1"), ("1", "m3"), ("2",)}
+    assert isolating_hidden(d, [("1", "m2", "m1"), ("1", "m0")]) == {("1", "m1"), ("1", "m3"), ("2",),
+                                                                        ("1", "m2", "m0")}
+    assert isolating_hidden(d, [("1",), ("1", "m1", "m0")]) == {("2",)}  # an isolated group shows all of itself
