@@ -61,6 +61,9 @@ class Console(QWidget):
         view = getattr(window, "scene_view", None)
         if view is not None:  # picking from scripts: pick(x, y, pick_id=None), pick_ray(origin, direction, pick_id=None)
             self.namespace.update(pick=view.pick, pick_ray=view.pick_ray)
+        if hasattr(window, "move_selection"):  # world-space edits of the selection, one undo step each (issue 12)
+            self.namespace.update(move_selection=window.move_selection, rotate_selection=window.rotate_selection,
+                                  scale_selection=window.scale_selection)
         self._bind()
         session.replaced.connect(self._bind)
         self.interpreter = _Interpreter(self.namespace)

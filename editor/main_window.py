@@ -211,6 +211,30 @@ class MainWindow(QMainWindow):
     def open_path(self, path) -> bool:
         return self.file_ops.open_path(path)
 
+    # -- transforms of the selection (issue 12; also bound in the console) -------------------
+    def move_selection(self, delta) -> bool:
+        """Move the selection by world (dx, dy, dz): one undo step (threedmf.model.transform_edit.move)."""
+        return self._transform_selection("move", delta)
+
+    def rotate_selection(self, axis, degrees: float) -> bool:
+        """Rotate the selection about world axis "x"|"y"|"z" (or a vector) through its drawn box centre."""
+        return self._transform_selection("rotate", axis, degrees)
+
+    def scale_selection(self, factors) -> bool:
+        """Scale the selection by world-axis (sx, sy, sz) about its drawn box centre."""
+        return self._transform_selection("scale", factors)
+
+    def _transform_selection(self, kind: str, *args) -> bool:
+        from threedmf.model import transform_edit
+        from threedmf.model.commands import CommandError
+
+        try:
+            command = getattr(transform_edit, kind)(self.session.doc, list(self.session.selection.paths), *args)
+        except CommandError as exc:
+            self.session.refused.emit(str(exc))
+            return False
+        return self.session.push(command)
+
     # -- drag and drop -----------------------------------------------------------------------
     def dragEnterEvent(self, event: QDragEnterEvent) -> None:
         if self._dropped_file(event.mimeData()) is not None:
