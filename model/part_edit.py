@@ -227,3 +227,42 @@ def _corners_delete(node, path: Path, new_id: np.ndarray) -> list[Command]:
     gone = [k for k in np.flatnonzero(~corner_keep)[::-1].tolist() if k < len(node.children)]
     commands += [Delete(path + (CHILD_FMT % k,)) for k in gone]
     return commands
+
+
+FACE_TYPES = frozenset({"TriMesh", "Mesh"})
+
+
+def _by_path(parts, kind: str) -> dict[Path, list[int]]:
+    out: dict[Path, list[int]] = {}
+    for part in parts:
+        if part.kind == kind:
+            out.setdefault(tuple(part.path), []).append(int(part.index))
+    return out
+
+
+def delete_picked_faces(doc: Document, parts) -> Command | None:
+    """One undo step deleting the picked faces (selection PartRefs) of every TriMesh and Mesh among them.
+
+    None when no picked face belongs to a TriMesh or Mesh, so the caller deletes objects as before.
+    """
+    commands = []
+    for path, faces in _by_path(parts, "face").items():
+        try:
+            node = deref(doc.node_at(path))
+        except (KeyError, IndexError, ValueError):
+            continue
+        if node is not None and node.type is not None and node.type.name in FACE_TYPES:
+            commands.append(delete_faces(doc, path, faces))
+    if not commands:
+        return None
+    n = sum(len(f) for f in _by_path(parts, "face").values())
+    return commands[0] if len(commands) == 1 else Batch(commands, text=f"Delete {n} faces")
+
+
+def move_picked_vertices(doc: Document, parts, delta_world, control: str | None = None) -> Command | None:
+    """One command moving every picked vertex (selection PartRefs) by a world step; None when none is picked."""
+    commands = [move_vertices(doc, path, rows, delta_world, control)
+                for path, rows in _by_path(parts, "vertex").items()]
+    if not commands:
+        return None
+    return commands[0] if len(commands) == 1 else Batch(commands, text="Move vertices")

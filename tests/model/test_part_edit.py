@@ -134,3 +134,21 @@ def test_mesh_vertex_move_and_refusals():
     assert first_difference(doc, read_bytes(MESH_SRC)) is None
     with pytest.raises(CommandError):
         delete_faces(doc, "0/c0", [0])
+
+
+def test_picked_parts_commands_group_by_object():
+    from threedmf.model.part_edit import delete_picked_faces, move_picked_vertices
+    from threedmf.model.selection import PartRef
+
+    doc = read_bytes(TRIMESH_SRC)
+    history = History(doc)
+    path = ("0", "m1")
+    assert delete_picked_faces(doc, [PartRef(path, "vertex", 0)]) is None
+    history.push(delete_picked_faces(doc, [PartRef(path, "face", 2), PartRef(path, "face", 0)]))
+    assert doc.node_at(path)["triangles"].tolist() == [[0, 2, 3]]
+    history.undo()
+    for _ in range(2):
+        history.push(move_picked_vertices(doc, [PartRef(path, "vertex", 0), PartRef(path, "vertex", 3)], (0, 2, 0), "d"))
+    assert len(history.done) == 1 and doc.node_at(path)["points"][[0, 3], 1].tolist() == [2, 3]
+    history.undo()
+    assert first_difference(doc, read_bytes(TRIMESH_SRC)) is None
