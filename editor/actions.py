@@ -30,6 +30,13 @@ FILE_MENU = [
     ("quit", "&Quit", SK.Quit, "quit"),
 ]
 
+#: View-only visibility (issue 12: model banks): what the 3D view draws, never the file.
+VISIBILITY_MENU = [
+    ("isolate", "&Isolate Selection", "I", "isolate_selection"),
+    ("hide", "&Hide Selection", "H", "hide_selection"),
+    ("show_all", "Show &All", "Alt+H", "show_all"),
+]
+
 HELP_MENU = [
     ("about", "&About 3DMF Studio", None, "about"),
 ]
@@ -100,6 +107,10 @@ def build_menus(window) -> dict[str, QAction]:
     view_menu.addSeparator()
     view_menu.addActions(window.scene_view.actions_list())
     view_menu.addSeparator()
+    for row in VISIBILITY_MENU:
+        actions[row[0]] = make_action(window, *row)
+        view_menu.addAction(actions[row[0]])
+    view_menu.addSeparator()
     actions["reset_layout"] = make_action(window, "reset_layout", "Reset &Layout", None, "reset_layout")
     view_menu.addAction(actions["reset_layout"])
     view_menu.addSeparator()
@@ -168,5 +179,6 @@ def fill_recent(window, menu: QMenu) -> None:
 
 
 def about(window) -> None:
-    QMessageBox.about(window, "About 3DMF Studio",
-                      "<b>3DMF Studio</b><br>An editor for QuickDraw 3D Metafiles (text and binary 3DMF).")
+    from .preferences import about_text
+
+    QMessageBox.about(window, "About 3DMF Studio", about_text())

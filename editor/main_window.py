@@ -28,6 +28,7 @@ from threedmf.widgets.skeleton_panel import SkeletonPanel
 from threedmf.widgets.texture_workbench import TextureWorkbench
 
 from . import actions as menus
+from . import preferences
 from .autosave import Autosave
 from .clipboard import Clipboard
 from .console import Console
@@ -101,6 +102,7 @@ class MainWindow(QMainWindow):
         self._default_state = self.saveState()
 
         self.actions_by_name = menus.build_menus(self)
+        preferences.install(self)  # toolbar icons, status bar, orbit, Export Image, Preferences (issue 12)
         self.object_tree.set_context_actions(self.edit.context_actions())
         self.progress = LoadProgress(self.loader, self)
         self.statusBar().addPermanentWidget(self.progress)

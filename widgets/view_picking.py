@@ -35,6 +35,7 @@ class PickController(QObject):
     """Owns the view's pick settings and overlays; ``hits_changed(hits, where)`` after every click."""
 
     hits_changed = Signal(object, str)
+    hover_changed = Signal(object)  # the preselected Hit under the mouse, or None (the status bar shows it)
 
     def __init__(self, view):
         super().__init__(view)
@@ -189,6 +190,7 @@ class PickController(QObject):
         if same:
             return
         self.hovered = hit
+        self.hover_changed.emit(hit)
         for actor in self._hover_actors:
             self.view.overlay.RemoveViewProp(actor)
         self._hover_actors = []
