@@ -19,6 +19,8 @@ from threedmf.model.document import Document, Path
 from threedmf.model.history import History
 from threedmf.model.selection import PartRef, Selection
 
+from threedmf.model.tree_index import forget_texts, isolating_hidden
+
 from .undo import HistoryStack
 
 
@@ -40,6 +42,7 @@ class Session(QObject):
         self.selection.connect(self.selection_changed.emit)
         self.selection.connect_part(self.part_changed.emit)
         self.hidden: set[Path] = set()
+        self.isolated: list[Path] | None = None  # what Isolate showed (None: not isolating)
         # each edit passes through these before it is done (the Skeleton panel's "Keep skeleton valid" wraps it)
         self.command_filters: list = []
 
@@ -66,6 +69,7 @@ class Session(QObject):
         if change.structure:
             self.selection.drop_stale()
             self.hidden = {p for p in self.hidden if self.exists(p)}
+        forget_texts()  # tree row texts summarise subtrees: any edit may change them
         self.changed.emit(change)
 
     # -- documents ------------------------------------------------------------------
@@ -74,6 +78,8 @@ class Session(QObject):
         self.selection.clear()
         self.doc.unsubscribe(self._after)
         self.hidden = set()
+        self.isolated = None
+        forget_texts()
         self.doc = doc
         self.history = History(doc)
         self.undo_stack.attach(self.history)
@@ -117,3 +123,32 @@ class Session(QObject):
             return False
         path = tuple(path)
         return any(path[:i] in self.hidden for i in range(1, len(path) + 1))
+
+    def hide(self, paths) -> None:
+        """Hide every object of ``paths`` (view only: the file is unchanged); one ``visibility_changed``."""
+        new = {tuple(p) for p in paths} - self.hidden
+        if new:
+            self.hidden |= new
+            self.visibility_changed.emit()
+
+    def isolate(self, paths) -> None:
+        """Show only ``paths`` (and what they contain): everything else is hidden, view only.
+
+        Isolating hides the siblings along each path's ancestry, so the
+        hidden set stays as small as the tree is wide; :meth:`show_all`
+        forgets it again.
+        """
+        paths = [tuple(p) for p in paths if self.exists(p)]
+        if not paths:
+            return
+        self.isolated = paths
+        self.hidden = isolating_hidden(self.doc, paths)
+        self.visibility_changed.emit()
+
+    def show_all(self) -> None:
+        """Show every object again (ends Isolate and every Hide)."""
+        if not self.hidden and self.isolated is None:
+            return
+        self.hidden = set()
+        self.isolated = None
+        self.visibility_changed.emit()
