@@ -82,9 +82,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--force", action="store_true",
                    help="write even when IN reads with error findings (exit 0), or when OUT has other hard links")
 
-    s = sub.add_parser("render", help="render a file to a PNG image (headless; no X server needed)")
-    s.add_argument("file")
-    s.add_argument("-o", "--output", required=True, metavar="IMAGE.png")
+    s = sub.add_parser("render", help="render files to PNG images (headless; no X server needed)")
+    s.add_argument("file", nargs="+", help="one file, or several rendered in one process (then -o is a folder)")
+    s.add_argument("-o", "--output", required=True, metavar="IMAGE.png|FOLDER/",
+                   help="the image; with several files (or a name ending in /) a folder, created if missing, gets NAME.png per file")
     s.add_argument("--size", type=_size, default=None, metavar="WxH", help="image size (default: the file's ImageDimensions, else 800x600)")
     s.add_argument("--view", default="file", choices=["file", "iso", "front", "back", "left", "right", "top", "bottom"],
                    help="the file's camera (default; falls back to iso when it has none) or a standard view fitted to the scene")
@@ -570,14 +571,29 @@ def _convert_for_profile(args) -> int:
 
 
 def cmd_render(args) -> int:
-    out = Path(args.output)
-    problem = _unwritable(out, (args.file,), args.force)
+    files = args.file if isinstance(args.file, list) else [args.file]
+    # a single file's -o naming an existing folder stays refused (it names the image), unless spelled FOLDER/
+    folder = len(files) > 1 or args.output.endswith(("/", os.sep))
+    if folder:
+        try:
+            Path(args.output).mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            return _write_failed(Path(args.output), exc)
+    worst = EXIT_OK
+    for name in files:  # one process: VTK and the model load once for all of them
+        out = Path(args.output) / (Path(name).stem + ".png") if folder else Path(args.output)
+        worst = max(worst, _render_one(args, name, out))
+    return worst
+
+
+def _render_one(args, file: str, out: Path) -> int:
+    problem = _unwritable(out, (file,), args.force)
     if problem is not None:
         return problem
-    doc = _load(args.file)
+    doc = _load(file)
     if doc is None:
         return EXIT_ERRORS
-    refused = _refuse_damaged(doc, args.file, args.force, str(out))
+    refused = _refuse_damaged(doc, file, args.force, str(out))
     if refused is not None:
         return refused
     try:
@@ -585,20 +601,20 @@ def cmd_render(args) -> int:
     except ImportError as exc:
         print(f"3dmf: error: rendering needs VTK and pyvista ({exc})", file=sys.stderr)
         return EXIT_ERRORS
-    scene = _evaluate(doc, args.file)
+    scene = _evaluate(doc, file)
     if scene is None:
         return EXIT_ERRORS
-    _report_evaluation(scene, args.file)  # warnings: the image is still made from everything else
+    _report_evaluation(scene, file)  # warnings: the image is still made from everything else
     try:
         image, scene = render(doc, args.size, args.view, args.aa, scene=scene)
         encoded = png_bytes(image)
     except Exception as exc:  # a VTK/driver failure must still be one line (and is a bug to report)
-        print(f"3dmf: error: rendering {args.file} failed ({type(exc).__name__}: {exc})", file=sys.stderr)
+        print(f"3dmf: error: rendering {file} failed ({type(exc).__name__}: {exc})", file=sys.stderr)
         return EXIT_ERRORS
     from threedmf.io.safe_write import safe_write
 
     try:
-        safe_write(out, encoded, inputs=(args.file,), force=args.force)
+        safe_write(out, encoded, inputs=(file,), force=args.force)
     except OSError as exc:
         return _write_failed(out, exc)
     return EXIT_OK

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
+
 DEFAULT_BACKGROUND = (0.45, 0.47, 0.5)
 
 
@@ -38,27 +40,47 @@ def pick(doc, x: float, y: float, size: tuple[int, int] | None = None, view: str
     picks that object; nothing is drawn.
     """
     from threedmf.model.pick import pick_ray
+    from threedmf.model.scene import evaluate
 
-    from .picking import ray_at
+    from .picking import camera_ray
 
-    renderer, window, scene = _stage(doc, size, view, False, scene)
-    width, height = window.GetSize()
+    if scene is None:
+        scene = evaluate(doc)
+    width, height = (int(v) for v in (size or scene.image_size or (800, 600)))
     if not (0 <= x < width and 0 <= y < height):
-        window.Finalize()
         raise ValueError(f"pixel {x:g},{y:g} is outside the {width}x{height} image")
-    origin, direction, tolerance, slope = ray_at(renderer, x, y)
-    window.Finalize()
+    camera = pick_camera(scene, view, width, height)
+    origin, direction, tolerance, slope = camera_ray(camera, width, height, x, y)
     return pick_ray(scene, origin, direction, pick_id=pick_id, mode=mode, tolerance=tolerance, slope=slope)
+
+
+def pick_camera(scene, view: str, width: int, height: int):
+    """The vtkCamera :func:`render` would use, set up without a render window or actors.
+
+    Why: an off-screen window means an OpenGL context, and actors mean polydata and normals for every
+    item, while a ray needs only the camera.  A renderer with no window keeps the aspect it is given,
+    so fitting a standard view to the scene's bounds lands where the rendered image has it."""
+    from .scene_vtk import set_camera
+    from .vtk_light import vtk
+
+    renderer = vtk.vtkRenderer()
+    renderer.SetAspect(width / height, 1.0)
+    bounds = None
+    if view != "file" or not scene.cameras:
+        box = scene.bounds()
+        bounds = (-1.0, 1.0, -1.0, 1.0, -1.0, 1.0) if box is None else tuple(float(v) for v in np.ravel(np.transpose(box)))
+    set_camera(renderer, scene, view if scene.cameras or view != "file" else "iso", width, height, fit_bounds=bounds)
+    return renderer.GetActiveCamera()
 
 
 def _stage(doc, size, view: str, antialias: bool, scene=None):
     """Renderer, window and scene (``doc`` evaluated, unless given) set up as the file's camera (or ``view``) shows it."""
     _prepare_vtk()
-    import vtk
     from threedmf.model.scene import evaluate
 
     from .scene_builder import SceneBuilder
     from .scene_vtk import set_camera
+    from .vtk_light import vtk
 
     if scene is None:
         scene = evaluate(doc)
@@ -85,8 +107,9 @@ def png_bytes(image) -> bytes:
     leaves a truncated PNG behind, with the command still exiting 0.  Encoding to memory, then writing the
     bytes through :func:`threedmf.io.safe_write.safe_write`, checks every write and never truncates an
     existing image."""
-    import vtk
-    from vtk.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+    from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+
+    from .vtk_light import vtk
 
     h, w, _ = image.shape
     data = vtk.vtkImageData()

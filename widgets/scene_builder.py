@@ -34,12 +34,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import vtk
 from threedmf.model.scene import DrawItem, Scene
 from threedmf.model.scene.drawitem import points_bounds
 from threedmf.model.scene.incremental import SceneCache
-from vtk.util.numpy_support import vtk_to_numpy
+from vtkmodules.util.numpy_support import vtk_to_numpy
 
+from .vtk_light import vtk  # only the VTK modules drawing needs (``import vtk`` loads them all)
 from .scene_vtk import (
     MERGE_BELOW,
     MERGE_CAP,

@@ -11,11 +11,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pyvista as pv
-import vtk
+import pyvista.core as _pvcore  # the data-set classes only: pyvista.plotting pulls in matplotlib
 from threedmf.model.scene import DrawItem, Scene
 from threedmf.model.scene.drawitem import CameraItem
 from threedmf.model.scene.pixels import PixelError, decode_image
+from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+
+from .vtk_light import vtk
+
+
+class pv:  # noqa: N801 - the names this module used from ``pyvista``, without its plotting package
+    PolyData = _pvcore.PolyData
+    wrap = staticmethod(_pvcore.wrap)
 
 
 def item_polydata(item: DrawItem, index: int, members: list[int] | None = None) -> pv.PolyData:
@@ -87,12 +94,33 @@ def item_actor(item: DrawItem, index: int, fill_override: int | None = None, mem
         if image is not None:
             # 3DMF images run top row first and v = 0 is the image's bottom row; pyvista takes
             # arrays top row first too, so the rows go in as they are
-            texture = pv.Texture(np.ascontiguousarray(image))
-            texture.repeat = item.wrap[0] == 0
-            texture.interpolate = True
+            texture = image_texture(image)
+            texture.SetRepeat(item.wrap[0] == 0)
+            texture.SetInterpolate(True)
             actor.SetTexture(texture)
             prop.SetColor(1.0, 1.0, 1.0)
     return actor
+
+
+def image_texture(image: np.ndarray) -> vtk.vtkTexture:
+    """A vtkTexture of ``image`` ((h, w, 3 or 4) uint8, top row first, as 3DMF and pyvista keep images).
+
+    Built here rather than with ``pyvista.Texture``: that class lives in ``pyvista.plotting``, whose import
+    loads matplotlib (about a second) only to offer colour maps the renderer never uses.  VTK's rows run
+    bottom first, so they are flipped, as ``pyvista.Texture`` does.
+    """
+    image = np.ascontiguousarray(image, np.uint8)
+    if image.ndim == 2:
+        image = image[:, :, None]
+    h, w, channels = image.shape
+    data = vtk.vtkImageData()
+    data.SetDimensions(w, h, 1)
+    scalars = numpy_to_vtk(np.ascontiguousarray(image[::-1]).reshape(-1, channels), deep=True)
+    scalars.SetName("Image")
+    data.GetPointData().SetScalars(scalars)
+    texture = vtk.vtkTexture()
+    texture.SetInputData(data)
+    return texture
 
 
 def item_property(item: DrawItem, fill_override: int | None = None, textured: bool = False) -> vtk.vtkProperty:
@@ -151,8 +179,6 @@ def marker_actor(item: DrawItem) -> vtk.vtkActor2D:
     h, w, _ = image.shape
     data = vtk.vtkImageData()
     data.SetDimensions(w, h, 1)
-    from vtk.util.numpy_support import numpy_to_vtk
-
     data.GetPointData().SetScalars(numpy_to_vtk(np.ascontiguousarray(image[::-1]).reshape(-1, 4), deep=True))
     mapper = vtk.vtkImageMapper()
     mapper.SetInputData(data)
@@ -289,8 +315,11 @@ VIEWS = {
 
 
 def set_camera(renderer: vtk.vtkRenderer, scene: Scene, view: str, width: int, height: int,
-               camera: CameraItem | None = None) -> None:
-    """Point the renderer's camera: ``view`` "file" uses ``camera`` (default: the file's first one), else a VIEWS name."""
+               camera: CameraItem | None = None, fit_bounds=None) -> None:
+    """Point the renderer's camera: ``view`` "file" uses ``camera`` (default: the file's first one), else a VIEWS name.
+
+    ``fit_bounds`` (xmin, xmax, ymin, ymax, zmin, zmax): what a standard view fits, for a renderer without
+    actors or window (``3dmf pick``); by default the renderer's visible actors."""
     cam = renderer.GetActiveCamera()
     file_cam = camera if camera is not None else scene.cameras[0] if scene.cameras else None
     if view == "file" and file_cam is not None:
@@ -324,6 +353,10 @@ def set_camera(renderer: vtk.vtkRenderer, scene: Scene, view: str, width: int, h
     cam.SetFocalPoint(*center)
     cam.SetPosition(*(center + np.asarray(direction, np.float64)))
     cam.SetViewUp(*up)
+    if fit_bounds is not None:
+        renderer.ResetCamera(*fit_bounds)
+        renderer.ResetCameraClippingRange(*fit_bounds)
+        return
     renderer.ResetCamera()
     renderer.ResetCameraClippingRange()
 
@@ -338,8 +371,6 @@ def numpy_image(window: vtk.vtkRenderWindow, rerender: bool = True) -> np.ndarra
     grab.Update()
     img = grab.GetOutput()
     w, h, _ = img.GetDimensions()
-    from vtk.util.numpy_support import vtk_to_numpy
-
     arr = vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)
     return arr[::-1, :, :3].copy()
 
