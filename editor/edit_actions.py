@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterable
 from PySide6.QtCore import QObject, Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QMenu, QMessageBox, QWidget
-from threedmf.model import insertion, rules
+from threedmf.model import insertion, part_edit, rules
 from threedmf.model.commands import (
     Batch,
     Command,
@@ -180,6 +180,14 @@ class EditActions(QObject):
         return False
 
     def delete(self, text: str = "Delete") -> bool:
+        picked = self.session.selection.parts
+        if text == "Delete" and any(part.kind == "face" for part in picked):  # picked faces go, not their object
+            faces = part_edit.delete_picked_faces(self.session.doc, picked)
+            if faces is not None:
+                if self._push(lambda: faces):
+                    self.session.selection.set_parts(())
+                    return True
+                return False
         paths = sorted(self._selected(), key=path_key, reverse=True)  # later siblings first: earlier paths stay valid
         if not paths:
             return False
