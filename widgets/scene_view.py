@@ -43,7 +43,6 @@ import vtk
 from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import QMenu, QToolBar, QVBoxLayout, QWidget
-from pyvistaqt import QtInteractor
 from threedmf.model.commands import Change
 from threedmf.model.paths import format_path
 from threedmf.model.scene.incremental import SceneCache
@@ -55,6 +54,10 @@ from .scene_builder import SceneBuilder
 from .session_api import SessionAPI
 from .scene_vtk import VIEWS, numpy_image, set_camera
 from .view_picking import PickController
+from .vtk_widget import ViewportWidget
+from .part_drag import PartDragController
+from .measure_view import MeasureController
+from .handles import TransformHandles
 
 CLICK_SLOP = 4  # pixels a press may travel and still be a click (more is a camera drag)
 VIEW_KEYS = {"front": "1", "back": "2", "left": "3", "right": "4", "top": "5", "bottom": "6", "iso": "7"}
@@ -184,7 +187,7 @@ class SceneView(QWidget):
         super().__init__(parent)
         self.setObjectName("sceneView")
         self.session = session
-        self.plotter = QtInteractor(self, multi_samples=0, auto_update=False, lighting="none")
+        self.plotter = ViewportWidget(self, multi_samples=0)  # not pyvistaqt: its import pulls in matplotlib
         self.plotter.setObjectName("sceneViewport")
         self.renderer = self.plotter.renderer
         self._make_layers()
@@ -227,6 +230,9 @@ class SceneView(QWidget):
         layout.addWidget(self.toolbar)
         layout.addWidget(self.plotter, 1)
         self.plotter.installEventFilter(self)
+        self.part_drag = PartDragController(self)  # drags picked vertices; after the view's filter, before the handles'
+        self.measure = MeasureController(self)  # M: picks add points; distance or angle shown
+        self.handles = TransformHandles(self)  # W/E/R/Q handles; installed after the view's filter so it sees events first
 
         session.changed.connect(self._on_changed)
         session.replaced.connect(self._on_replaced)
