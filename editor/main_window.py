@@ -235,7 +235,10 @@ class MainWindow(QMainWindow):
         except CommandError as exc:
             self.session.refused.emit(str(exc))
             return False
-        return self.session.push(command)
+        if not self.session.push(command):
+            return False
+        self.session.selection.set(command.selection_after)  # the same objects, even once wrapped in a group
+        return True
 
     # -- drag and drop -----------------------------------------------------------------------
     def dragEnterEvent(self, event: QDragEnterEvent) -> None:
