@@ -59,9 +59,13 @@ _TOL = 1e-9
 class TransformEdit(Batch):
     """The commands of one world-space edit of the selection; those of one drag (same ``control``) merge."""
 
-    def __init__(self, commands: Iterable[Command], text: str, control: str | None = None):
+    def __init__(self, commands: Iterable[Command], text: str, control: str | None = None,
+                 selection_after: Sequence[tuple] = ()):
         super().__init__(commands, text)
         self.control = control
+        #: where the selected objects are once this is done (a wrapped object moves into its new group);
+        #: the editor re-selects these so the next edit (the next drag step) finds the same objects
+        self.selection_after = [tuple(p) for p in selection_after]
 
     def merge_key(self) -> tuple | None:
         return None if self.control is None else ("transform-edit", self.control)
@@ -76,6 +80,7 @@ class TransformEdit(Batch):
                 same.new = dict(command.new)
             else:
                 self.commands.append(command)
+        self.selection_after = list(other.selection_after)
         return True
 
 
@@ -427,9 +432,17 @@ def transform(doc, paths, matrix, *, text: str = "Transform", control: str | Non
             spots.add(t)
     frames = world_matrix(doc, spots)
     commands: list[Command] = []
+    wrapped: list[tuple] = []
     for p in targets:
-        commands.extend(_edits(doc, p, w, frames, shared))
-    return TransformEdit(commands, text, control)
+        made = _edits(doc, p, w, frames, shared)
+        if any(isinstance(c, Wrap) for c in made):
+            wrapped.append(tuple(p))
+        commands.extend(made)
+    after = []
+    for p in (parse_path(x) for x in paths):
+        w_at = next((t for t in wrapped if is_within(p, t)), None)
+        after.append(p if w_at is None else w_at + ("m1",) + p[len(w_at):])
+    return TransformEdit(commands, text, control, after)
 
 
 def move(doc, paths, delta, *, text: str = "Move", control: str | None = None) -> TransformEdit:

@@ -279,3 +279,15 @@ def test_refusals_are_clear():
         te.rotate(doc, [("2",)], "w", 10)
     with pytest.raises(CommandError, match="finite"):
         te.move(doc, [("2",)], (math.inf, 0, 0))
+
+
+def test_selection_after_follows_a_wrapped_object_and_drag_steps_keep_it():
+    doc = _doc([new("DisplayGroup", members=[_box(), _box()])])
+    history = History(doc)
+    first = te.move(doc, [("0", "m0"), ("0", "m1")], (1, 0, 0), control="drag")
+    history.push(first)
+    assert first.selection_after == [("0", "m0", "m1"), ("0", "m1", "m1")]
+    assert all(doc.node_at(p).type_name == "Box" for p in first.selection_after)
+    history.push(te.move(doc, first.selection_after, (1, 0, 0), control="drag"))  # in place now, merged
+    assert len(history) == 1 and history.entries[0].selection_after == first.selection_after
+    assert tuple(doc.node_at(("0", "m1", "m0"))["translate"]) == (2.0, 0.0, 0.0)
