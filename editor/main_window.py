@@ -26,6 +26,7 @@ from threedmf.widgets.property_panel import PropertyPanel
 from threedmf.widgets.scene_view import SceneView
 from threedmf.widgets.skeleton_panel import SkeletonPanel
 from threedmf.widgets.texture_workbench import TextureWorkbench
+from threedmf.widgets.models_dock import ModelsDock
 
 from . import actions as menus
 from . import preferences
@@ -76,10 +77,16 @@ class MainWindow(QMainWindow):
         self.scene_view.picking.hits_changed.connect(self.hit_list.set_hits)
         self.console = Console(self.session, self)
         self.texture_workbench = TextureWorkbench(self.session)  # the Texture dock (issue 11: game textures)
+        self.models_dock = ModelsDock(self.session)  # a *_Models bank's models (issue 12)
+        self.models_dock.isolated.connect(self.scene_view.fit_selection)
         self._docks: list[QDockWidget] = []
         left, right, bottom = (Qt.DockWidgetArea.LeftDockWidgetArea, Qt.DockWidgetArea.RightDockWidgetArea,
                                Qt.DockWidgetArea.BottomDockWidgetArea)
         self._dock("Objects", self.object_tree, left)
+        models = self._dock("Models", self.models_dock, left)
+        self.splitDockWidget(self.dock("objectTree"), models, Qt.Orientation.Vertical)
+        models.setVisible(bool(self.models_dock.models))
+        self.models_dock.available.connect(models.setVisible)
         props = self._dock("Properties", self.property_panel, right)
         history = self._dock("History", self.undo_view, right)
         self.splitDockWidget(props, history, Qt.Orientation.Vertical)
@@ -200,6 +207,20 @@ class MainWindow(QMainWindow):
 
     def about(self) -> None:
         menus.about(self)
+
+    # -- view-only visibility (View menu: I, H, Alt+H; console: window.isolate_selection() …) ----------
+    def isolate_selection(self) -> None:
+        """Show only the selection and frame it; the file is unchanged (Show All ends it)."""
+        self.session.isolate(self.session.selection.paths)
+        self.scene_view.fit_selection()
+
+    def hide_selection(self) -> None:
+        """Hide the selected objects in the view (the file is unchanged)."""
+        self.session.hide(self.session.selection.paths)
+
+    def show_all(self) -> None:
+        """Show every hidden object again and end Isolate."""
+        self.session.show_all()
 
     # -- picking (also bound in the console) ------------------------------------------------
     def pick(self, x: float, y: float, pick_id: int | None = None) -> list:

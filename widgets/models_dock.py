@@ -120,8 +120,19 @@ class ModelsDock(QWidget):
 
     def stamp(self) -> str:
         """The cache key of the document as it is now: the file on disk when unedited, else this session's state."""
-        disk = self.file_stamp() if self.file_stamp is not None else None
+        disk = self.file_stamp() if self.file_stamp is not None else self._disk_stamp()
         return f"file:{disk}" if disk else f"doc:{id(self.session.doc)}:{self._generation}"
+
+    def _disk_stamp(self) -> str | None:
+        """The document's file as it is on disk (real path, size, modification time), while it is unedited."""
+        path = getattr(self.session.doc, "path", None)
+        if not path or not self.session.history.is_clean:
+            return None
+        try:
+            st = os.stat(path)
+        except OSError:
+            return None
+        return f"{os.path.realpath(path)}|{st.st_size}|{st.st_mtime_ns}"
 
     def refresh(self) -> None:
         """Re-list the models and start making the pictures that are not cached."""

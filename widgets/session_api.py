@@ -52,3 +52,6 @@ class SessionAPI(Protocol):
     def is_hidden(self, path: Path) -> bool: ...
 
     def set_hidden(self, path: Path, hidden: bool = True) -> None: ...
+
+    def isolate(self, paths: Iterable[Path]) -> None:
+        """Show only ``paths`` in the view (the siblings along their ancestry join ``hidden``); view only."""

@@ -83,7 +83,8 @@ def refs_doc(corpus_dir):
 def test_tree_shows_the_corpus_file_and_selection_goes_to_the_session(qtbot, refs_doc):
     session, tree = make_tree(qtbot, refs_doc)
     assert tree.objectName() == "objectTree"
-    assert visible_texts(tree) == ["DisplayGroup 'displaygroup2'"]
+    texts = visible_texts(tree)
+    assert len(texts) == 1 and texts[0].startswith("DisplayGroup 'displaygroup2' — ")  # named, with its counts
     tree.view.expandAll()
     assert visible_texts(tree) == [tree.model.data(tree.index_of(p)) for p, _ in refs_doc.walk()]
     click_row(qtbot, tree, ("0", "m2"))
@@ -201,7 +202,8 @@ def test_edits_elsewhere_update_the_rows(qtbot):
     tree.view.expand(tree.index_of(("0",)))
     tree.view.expand(tree.index_of(("0", "m2")))
     assert session.push(Insert(("0",), "members", 0, new("Cone")))
-    assert visible_texts(tree)[:2] == ["DisplayGroup", tree.model.data(tree.index_of(("0", "m0")))]
+    assert visible_texts(tree)[0].startswith("DisplayGroup — Cone ×1")  # the group's text follows the edit
+    assert visible_texts(tree)[1] == tree.model.data(tree.index_of(("0", "m0")))
     assert visible_texts(tree)[1].startswith("Cone")
     assert tree.view.isExpanded(tree.index_of(("0", "m3")))  # the inner group kept its expansion
     session.undo()
