@@ -138,6 +138,8 @@ def describe(node: Node, max_len: int = 60) -> str:
         return f"unknown, {size} bytes kept verbatim"
     if node.type is None:
         return ""
+    if node.type.name == "AttributeArray":
+        return _attribute_array_text(node)
     counts = count_fields(node.type)
     if counts:
         return ", ".join(f"{node.fields.get(k)} {word}" for k, word in counts if k in node.fields)
@@ -162,3 +164,18 @@ def describe(node: Node, max_len: int = 60) -> str:
                 parts.append(str(value))
     text = " ".join(parts)
     return text if len(text) <= max_len else text[:max_len - 3] + "..."
+
+
+def _attribute_array_text(node: Node) -> str:
+    """"DiffuseColor per vertex, 5 values": the codes named (catalogue ATTRIBUTE_ARRAY_TYPES), not "5 0 2 0 0"."""
+    from .attribute_arrays import ARRAY_POSITIONS
+    from .catalogue_data import ATTRIBUTE_ARRAY_TYPES
+
+    f = node.fields
+    kind = ATTRIBUTE_ARRAY_TYPES.get(f.get("attributeType"))
+    position = ARRAY_POSITIONS.get(f.get("positionOfArray"))
+    name = kind[0] if kind is not None else f"attribute type {f.get('attributeType')}"
+    where = f"per {position.element}" if position is not None else f"at position {f.get('positionOfArray')}"
+    values = f.get("values")
+    count = f", {len(values)} values" if values is not None and hasattr(values, "__len__") else ""
+    return f"{name} {where}{count}"

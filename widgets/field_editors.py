@@ -275,6 +275,8 @@ class ColorEditor(VectorEditor):
         box.setRange(0.0, 1.0)
         box.setSingleStep(0.05)
         box.setDecimals(4)
+        # room for "0.1234" whole: FloatBox's minimum (for ±3.4e38 ranges) would let a narrow dock clip it
+        box.setMinimumWidth(box.fontMetrics().horizontalAdvance("0.0000") + 28)
 
     def set_value(self, value: Any) -> None:
         super().set_value(value)

@@ -60,6 +60,45 @@ from .session_api import SessionAPI
 from .texture_view import IMAGE_TYPES, TextureView, load_rgba, rgba_to_qimage
 
 Path = tuple[str, ...]
+
+
+class FittedTextureView(TextureView):
+    """The texture preview scaled to fit the panel's width, never cropped (issue 12: textures unclipped).
+
+    A QLabel draws its pixmap at its own size and crops it when the dock is narrower; here the label may
+    shrink (Ignored width) and the pixmap is rescaled from the full image on every resize."""
+
+    MAX_SIDE = 512
+
+    def __init__(self, parent: QWidget | None = None):
+        super().__init__(parent)
+        from PySide6.QtWidgets import QSizePolicy
+
+        self.image_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+
+    def show_node(self, node: Node) -> None:
+        super().show_node(node)
+        self._fit()
+
+    def resizeEvent(self, event) -> None:  # noqa: N802 - Qt's name
+        super().resizeEvent(event)
+        self._fit()
+
+    def _fit(self) -> None:
+        if self.image is None or self.image.isNull():
+            return
+        from PySide6.QtCore import QSize
+        from PySide6.QtGui import QPixmap
+
+        room = max(self.image_label.contentsRect().width(), 32)
+        side = min(room, self.MAX_SIDE)
+        w, h = self.image.width(), self.image.height()
+        scale = min(side / w, side / h) if max(w, h) > side else max(1.0, min(64 / max(w, h), side / max(w, h)))
+        size = QSize(max(1, round(w * scale)), max(1, round(h * scale)))
+        mode = Qt.TransformationMode.SmoothTransformation if scale < 1 else Qt.TransformationMode.FastTransformation
+        pix = QPixmap.fromImage(self.image).scaled(size, Qt.AspectRatioMode.KeepAspectRatio, mode)
+        self.image_label.setPixmap(pix)
+        self.image_label.setMinimumHeight(pix.height())
 #: Which array holds a picked part: by primitive type, or by Ragged record spec.
 PART_ARRAYS = {"vertex": ("Point3D", "RationalPoint4D", "RationalPoint3D"), "face": ("TriangleIndices", "MeshFaces", "Uns32x4"),
                "edge": ("TriMeshEdges", "IndexPair")}
@@ -339,7 +378,7 @@ class PropertyPanel(QWidget):
         group = QGroupBox("Image")
         group.setObjectName("imageSection")
         layout = QVBoxLayout(group)
-        self.texture = TextureView(group)
+        self.texture = FittedTextureView(group)
         self.texture.replace_requested.connect(self.replace_texture_dialog)
         self.texture.export_requested.connect(self.export_texture_dialog)
         self.texture.workbench_requested.connect(lambda: self.texture_workbench_requested.emit(self.path))

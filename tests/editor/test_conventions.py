@@ -200,3 +200,72 @@ def test_about_shows_version(window, monkeypatch):
     monkeypatch.setattr(QMessageBox, "about", lambda parent, title, text: shown.append(text))
     window.actions_by_name["about"].trigger()
     assert shown and threedmf.__version__ in shown[0]
+
+
+# -- the property panel ----------------------------------------------------------------------------------
+def _panel(qtbot, doc, width: int = 520):
+    from threedmf.editor.session import Session
+    from threedmf.widgets.property_panel import PropertyPanel
+
+    session = Session(doc)
+    panel = PropertyPanel(session)
+    qtbot.addWidget(panel)
+    panel.resize(width, 800)
+    panel.show()
+    return session, panel
+
+
+def test_counts_read_only_and_colours_with_four_decimals(qtbot):
+    from threedmf.io import read_bytes
+    from threedmf.model.catalogue_data import CATALOGUE
+    from threedmf.widgets.field_editors import ReadOnlyEditor
+
+    doc = read_bytes(b"3DMetafile ( 1 6 Normal toc> )\n"
+                     b"TriMesh ( 1 0 0 0 3 0  0 1 2  0 0 0 1 0 0 0 1 0  0 0 0 1 1 0 False )\n"
+                     b"DiffuseColor ( 0.1234 0.5678 0.9012 )\n")
+    session, panel = _panel(qtbot, doc, 300)
+    session.select([("0",)])
+    for name in CATALOGUE["TriMesh"].derived:
+        if name in panel.editors:
+            assert type(panel.editors[name]) is ReadOnlyEditor, name
+    session.select([("1",)])
+    qtbot.wait(20)
+    for box, expected in zip(panel.editors["diffuseColor"].boxes, ("0.1234", "0.5678", "0.9012")):
+        assert box.text() == expected
+        room = box.lineEdit().width()
+        assert box.lineEdit().fontMetrics().horizontalAdvance(expected) <= room, (expected, room)
+
+
+def test_texture_preview_scaled_to_fit_not_cropped(qtbot):
+    from threedmf.model import Document, new
+    from threedmf.model.scene.pixels import encode_image
+
+    rgba = np.zeros((64, 400, 4), np.uint8)
+    rgba[..., 3] = 255
+    rgba[:, -1, :3] = 255  # a white last column: cropped previews lose it
+    doc = Document()
+    doc.roots.append(new("PixmapTexture", **encode_image(rgba)))
+    for width in (300, 560):
+        session, panel = _panel(qtbot, doc, width)
+        session.select([("0",)])
+        qtbot.wait(20)
+        label = panel.texture.image_label
+        pix = label.pixmap()
+        assert pix.width() <= label.contentsRect().width()
+        # the preview uses the room it has (not a fixed thumbnail), up to the image's own size
+        assert pix.width() >= min(400, label.contentsRect().width() - 2)
+        assert pix.width() / pix.height() == pytest.approx(400 / 64, rel=0.05)
+        last = pix.toImage().pixelColor(pix.width() - 1, pix.height() // 2)
+        assert last.red() > 100  # the image's last column is still in the preview
+
+
+def test_tree_labels_name_codes():
+    from threedmf.io import read
+    from threedmf.model import new
+    from threedmf.model.tree_index import node_text
+
+    fill = new("FillStyle", fill=1)
+    assert "Edges" in node_text(fill) and "1" not in node_text(fill).split("—")[-1]
+    array = new("AttributeArray", attributeType=3, reserved=0, positionOfArray=2, positionInArray=0, useArrayFlag=0,
+                values=np.zeros((2, 3), np.float32))
+    assert "Normal per vertex" in node_text(array)
