@@ -55,7 +55,6 @@ from .session_api import SessionAPI
 from .scene_vtk import VIEWS, numpy_image, set_camera
 from .view_picking import PickController
 from .vtk_widget import ViewportWidget
-from .vtk_widget import ViewportWidget
 from .part_drag import PartDragController
 from .measure_view import MeasureController
 from .handles import TransformHandles
