@@ -252,13 +252,15 @@ class MainWindow(QMainWindow):
         from threedmf.model.commands import CommandError
 
         try:
-            command = getattr(transform_edit, kind)(self.session.doc, list(self.session.selection.paths), *args)
+            selection = self.session.selection  # picked vertices move their points, else the objects move
+            command = transform_edit.edit_selection(self.session.doc, selection.paths, selection.parts, kind, *args)
         except CommandError as exc:
             self.session.refused.emit(str(exc))
             return False
         if not self.session.push(command):
             return False
-        self.session.selection.set(command.selection_after)  # the same objects, even once wrapped in a group
+        if not self.session.selection.parts:
+            self.session.selection.set(command.selection_after)  # the same objects, even once wrapped in a group
         return True
 
     # -- drag and drop -----------------------------------------------------------------------
