@@ -41,13 +41,13 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .commands import Batch, Command, CommandError, Delete, Insert, SetFields, Wrap, split_path
+from .commands import Batch, Command, CommandError, Delete, Insert, SetArrayElements, SetFields, Wrap, split_path
 from .node import Node, Ref, new
 from .paths import REF, is_within, join_path, outermost, parse_path
 from .scene import transforms as tf
 from .scene.evaluate import Hooks, State, Traversal, deref
 
-__all__ = ["TransformEdit", "move", "rotate", "scale", "selection_pivot", "transform", "world_matrix",
+__all__ = ["TransformEdit", "edit_selection", "move", "move_parts", "parts_pivot", "transform_parts", "rotate", "scale", "selection_pivot", "transform", "world_matrix",
            "rotation_matrix", "scale_matrix", "translation_matrix", "edit_target"]
 
 #: Categories of objects that change state but ignore the matrix: allowed between a transform and its object.
@@ -74,14 +74,29 @@ class TransformEdit(Batch):
         if not isinstance(other, TransformEdit) or self.control is None or other.control != self.control:
             return False
         for command in other.commands:  # done after ours: undone before ours, in reverse
-            same = next((c for c in self.commands if isinstance(c, SetFields) and isinstance(command, SetFields)
-                         and c.path == command.path and set(c.new) == set(command.new)), None)
-            if same is not None and self.commands[-1] is same:
-                same.new = dict(command.new)
-            else:
+            same = _same_place(self.commands, command)
+            if same is None:
                 self.commands.append(command)
+            elif isinstance(same, SetFields):
+                same.new = dict(command.new)  # ours keeps the values from before the drag
+            else:
+                same.values = command.values
         self.selection_after = list(other.selection_after)
         return True
+
+
+def _same_place(commands: list[Command], command: Command) -> Command | None:
+    """The earlier command setting exactly what ``command`` sets, with no structural edit after it (paths hold)."""
+    for c in reversed(commands):
+        if isinstance(c, (Wrap, Insert, Delete)):
+            return None
+        if isinstance(c, SetFields) and isinstance(command, SetFields):
+            if c.path == command.path and set(c.new) == set(command.new):
+                return c
+        elif isinstance(c, SetArrayElements) and isinstance(command, SetArrayElements):
+            if c.merge_key() == command.merge_key() and c.merge_key() is not None:
+                return c
+    return None
 
 
 # -- matrices ----------------------------------------------------------------------------------
@@ -466,3 +481,87 @@ def scale(doc, paths, factors, pivot=None, *, text: str = "Scale", control: str 
     if pivot is None:
         pivot = selection_pivot(doc, paths)
     return transform(doc, paths, scale_matrix(factors, pivot), text=text, control=control)
+
+
+# -- picked vertices -----------------------------------------------------------------------------
+def _vertex_rows(doc, parts) -> dict[tuple, np.ndarray]:
+    """Picked vertices grouped by object: {path: sorted unique rows}."""
+    by: dict[tuple, list[int]] = {}
+    for part in parts:
+        if getattr(part, "kind", "vertex") == "vertex":
+            by.setdefault(tuple(part.path), []).append(int(part.index))
+    return {p: np.unique(np.asarray(rows, np.int64)) for p, rows in by.items()}
+
+
+def _points_of(doc, path) -> tuple[str, np.ndarray]:
+    from .part_edit import POINT_FIELDS
+
+    node = deref(doc.node_at(path))
+    name = POINT_FIELDS.get(node.type.name) if node is not None and node.type is not None else None
+    points = node.fields.get(name) if name else None
+    if not isinstance(points, np.ndarray) or points.ndim != 2 or points.shape[1] != 3:
+        raise CommandError(f"{node.type_name if node is not None else 'object'} has no point array to move")
+    return name, points
+
+
+def parts_pivot(doc, parts) -> np.ndarray:
+    """Centre of the bounding box of the picked vertices, in world space."""
+    rows = _vertex_rows(doc, parts)
+    if not rows:
+        return np.zeros(3)
+    frames = world_matrix(doc, rows)
+    world = []
+    for path, r in rows.items():
+        _, points = _points_of(doc, path)
+        r = r[(r >= 0) & (r < len(points))]
+        world.append(tf.apply(frames[path], points[r].astype(np.float64)))
+    allp = np.concatenate(world) if world else np.zeros((0, 3))
+    return (allp.min(axis=0) + allp.max(axis=0)) / 2 if len(allp) else np.zeros(3)
+
+
+def transform_parts(doc, parts, matrix, *, text: str = "Transform vertices",
+                    control: str | None = None) -> TransformEdit:
+    """Apply world matrix ``matrix`` to picked vertices (PartRefs of kind "vertex"): the points themselves move.
+
+    One SetArrayElements per object, values from the points as they are now,
+    so the steps of one drag (same ``control``) merge into one undo step.
+    """
+    w = np.asarray(matrix, np.float64).reshape(4, 4)
+    rows = _vertex_rows(doc, parts)
+    if not rows:
+        raise CommandError("no picked vertices to transform")
+    frames = world_matrix(doc, rows)
+    commands: list[Command] = []
+    for path, r in rows.items():
+        name, points = _points_of(doc, path)
+        if r.size and (r.min() < 0 or r.max() >= len(points)):
+            raise CommandError(f"vertex {int(r.max())} is outside {name} ({len(points)} points)")
+        local = _local(w, frames[path])
+        values = tf.apply(local, points[r].astype(np.float64))
+        if not np.all(np.isfinite(values)):
+            raise CommandError("the edit makes the points not finite")
+        commands.append(SetArrayElements(path, name, r, values, control=control))
+    return TransformEdit(commands, text, control, [tuple(p) for p in rows])
+
+
+def move_parts(doc, parts, delta, *, text: str = "Move vertices", control: str | None = None) -> TransformEdit:
+    """Translate picked vertices by world-space ``delta``."""
+    return transform_parts(doc, parts, translation_matrix(delta), text=text, control=control)
+
+
+def edit_selection(doc, paths, parts, kind: str, *args, control: str | None = None) -> TransformEdit:
+    """``kind`` ("move" (delta), "rotate" (axis, degrees) or "scale" (factors)) of a selection, about its centre.
+
+    Picked vertices, when there are any, are what moves (their points);
+    otherwise the selected objects.  This is what ``window.move_selection`` &c. do.
+    """
+    vertices = [p for p in (parts or ()) if getattr(p, "kind", None) == "vertex"]
+    if kind not in ("move", "rotate", "scale"):
+        raise CommandError(f"unknown transform {kind!r} (move, rotate or scale)")
+    if not vertices:
+        return {"move": move, "rotate": rotate, "scale": scale}[kind](doc, list(paths), *args, control=control)
+    if kind == "move":
+        return move_parts(doc, vertices, *args, control=control)
+    pivot = parts_pivot(doc, vertices)
+    world = rotation_matrix(args[0], args[1], pivot) if kind == "rotate" else scale_matrix(args[0], pivot)
+    return transform_parts(doc, vertices, world, text=f"{kind.title()} vertices", control=control)

@@ -291,3 +291,33 @@ def test_selection_after_follows_a_wrapped_object_and_drag_steps_keep_it():
     history.push(te.move(doc, first.selection_after, (1, 0, 0), control="drag"))  # in place now, merged
     assert len(history) == 1 and history.entries[0].selection_after == first.selection_after
     assert tuple(doc.node_at(("0", "m1", "m0"))["translate"]) == (2.0, 0.0, 0.0)
+
+
+# -- picked vertices -------------------------------------------------------------------------------
+def test_picked_vertices_move_rotate_in_the_local_frame_and_a_drag_merges():
+    from threedmf.model.selection import PartRef
+
+    doc = read(corpus("jwwalker_Quesa__TriMesh-face-colors.3dmf"))
+    original = write_bytes(doc, encoding="text")
+    path = next(p for p in drawn_paths(doc) if doc.node_at(p).type_name == "TriMesh")
+    doc.roots[:] = [new("Scale", scale=(2.0, 2.0, 2.0))] + doc.roots  # a local frame unlike the world
+    path = (str(int(path[0]) + 1),) + tuple(path[1:])
+    parts = [PartRef(path, "vertex", 0), PartRef(path, "vertex", 2)]
+    frame = te.world_matrix(doc, [path])[path]
+    points0 = np.asarray(doc.node_at(path)["points"], np.float64)
+    world0 = tf.apply(frame, points0)
+    history = History(doc)
+    for _ in range(4):
+        history.push(te.move_parts(doc, parts, (0.25, 0, -0.5), control="vdrag"))
+    assert len(history) == 1
+    world1 = tf.apply(frame, np.asarray(doc.node_at(path)["points"], np.float64))
+    np.testing.assert_allclose(world1[[0, 2]], world0[[0, 2]] + [1.0, 0, -2.0], atol=1e-5)
+    np.testing.assert_array_equal(world1[1], world0[1])
+    pivot = te.parts_pivot(doc, parts)
+    history.push(te.edit_selection(doc, [], parts, "rotate", "z", 90))
+    world2 = tf.apply(frame, np.asarray(doc.node_at(path)["points"], np.float64))
+    np.testing.assert_allclose(world2[[0, 2]], tf.apply(te.rotation_matrix("z", 90, pivot), world1[[0, 2]]), atol=1e-5)
+    while history.can_undo:
+        history.undo()
+    del doc.roots[0]
+    assert write_bytes(doc, encoding="text") == original
