@@ -240,7 +240,7 @@ def _iter(node: Node):
 
 
 def _editable(node: Node, shared: set[int]) -> bool:
-    return (not isinstance(node, Ref) and node.type is not None and node.raw is None
+    return (not isinstance(node, Ref) and node.type is not None and getattr(node, "raw", None) is None
             and node.type.name in tf.MATRIX_OF and id(node) not in shared)
 
 
@@ -282,7 +282,7 @@ def _transform_before(doc, path, shared) -> tuple | None:
 def _leading_transform(doc, path, shared) -> tuple | None:
     """A group's first transform when nothing placed comes before it: it positions the whole group."""
     node = doc.node_at(path)
-    if isinstance(node, Ref) or node.members is None or _inline(node) or node.type.name == "IOProxyDisplayGroup":
+    if isinstance(node, Ref) or node.type is None or node.members is None or _inline(node) or node.type.name == "IOProxyDisplayGroup":
         return None
     for i, m in enumerate(node.members):
         cat = _category(m)
@@ -401,7 +401,9 @@ def _local(world: np.ndarray, frame: np.ndarray) -> np.ndarray:
 
 def _edits(doc, path, world: np.ndarray, frames: dict, shared: set[int]) -> list[Command]:
     """Commands applying world matrix ``world`` to the object at ``path`` (in place or by wrapping)."""
-    node = doc.node_at(path)
+    if not _places(doc.node_at(path)):
+        raise CommandError(f"{doc.node_at(path).type_name} at {'/'.join(path)} is not drawn; "
+                           "select the object it applies to")
     spot = _leading_transform(doc, path, shared)
     if spot is not None:  # the group's own transform; its frame is the group's
         frame = frames[tuple(path)]
@@ -419,8 +421,7 @@ def _edits(doc, path, world: np.ndarray, frames: dict, shared: set[int]) -> list
         if fields is not None:
             return [SetFields(spot, fields, text="Transform")]
         parent, slot, index = split_path(spot)
-        return [Delete(spot), Insert(parent, slot, index, _new_transform(m) if m is not None else None)]
-    del node
+        return [Delete(spot), Insert(parent, slot, index, _new_transform(m))]
     parent, slot, index = split_path(path)
     if slot == "children":
         raise CommandError("only objects in a group or at the top level can be moved")

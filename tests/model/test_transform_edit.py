@@ -321,3 +321,9 @@ def test_picked_vertices_move_rotate_in_the_local_frame_and_a_drag_merges():
         history.undo()
     del doc.roots[0]
     assert write_bytes(doc, encoding="text") == original
+
+
+def test_a_state_object_is_not_moved_it_would_stop_positioning_what_follows():
+    doc = _doc([new("Translate", translate=(1.0, 0.0, 0.0)), _box()])
+    with pytest.raises(CommandError, match="not drawn"):
+        te.move(doc, [("0",)], (1, 0, 0))
