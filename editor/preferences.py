@@ -361,6 +361,13 @@ class Conventions(QObject):
             file_menu.insertAction(after, export) if after is not None else file_menu.addAction(export)
         select_all = self._action("select_all", "Select &All", self.select_all, QKeySequence.StandardKey.SelectAll)
         select_none = self._action("select_none", "Select &None", self.select_none, "Escape")
+        # Escape clears the selection only in the view and the tree: text fields and dialogs keep their own Escape
+        select_none.setShortcutContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
+        w.removeAction(select_none)
+        w.scene_view.addAction(select_none)
+        tree_view = getattr(w.object_tree, "view", None)
+        if tree_view is not None:
+            tree_view.addAction(select_none)
         prefs = self._action("preferences", "&Preferences…", self.preferences_dialog, QKeySequence.StandardKey.Preferences)
         prefs.setMenuRole(QAction.MenuRole.PreferencesRole)
         if edit_menu is not None:

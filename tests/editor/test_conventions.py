@@ -124,6 +124,18 @@ def test_escape_and_ctrl_a(window, qtbot):
     assert "selected" in window.conventions.status.selection_label.text()
     qtbot.keyClick(view.plotter, Qt.Key.Key_Escape)
     assert window.session.selection.paths == ()
+    # in the tree's filter box Escape clears the filter and keeps the selection
+    window.session.select([("1",)])
+    box = window.object_tree.filter_edit
+    box.setFocus()
+    qtbot.waitUntil(lambda: QApplication.focusWidget() is box, timeout=2000)
+    qtbot.keyClicks(box, "Tri")
+    qtbot.keyClick(box, Qt.Key.Key_Escape)
+    assert box.text() == "" and window.session.selection.paths == (("1",),)
+    tree = window.object_tree.view
+    qtbot.waitUntil(lambda: QApplication.focusWidget() is tree, timeout=2000)
+    qtbot.keyClick(tree, Qt.Key.Key_Escape)
+    assert window.session.selection.paths == ()
 
 
 def test_turntable_default_and_trackball_option(window, tmp_path):
