@@ -37,7 +37,7 @@ class MeasureController(QObject):
         self.action.setCheckable(True)
         self.action.setShortcut(QKeySequence("M"))
         self.action.setShortcutContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
-        self.action.setToolTip("Measure (M): click two points for their distance, three for the angle at the middle one")
+        self.action.setToolTip("click two points for their distance, three for the angle at the middle one")
         self.action.toggled.connect(self._toggled)
         view.addAction(self.action)
         view.toolbar.addAction(self.action)
