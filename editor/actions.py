@@ -107,6 +107,7 @@ def build_menus(window) -> dict[str, QAction]:
     view_menu.addSeparator()
     view_menu.addActions(window.scene_view.actions_list())
     view_menu.addActions(window.scene_view.handles.actions_list())  # Q select, W move, E rotate, R scale
+    view_menu.addAction(window.scene_view.measure.action)  # M: distance of two picks, angle of three
     view_menu.addSeparator()
     for row in VISIBILITY_MENU:
         actions[row[0]] = make_action(window, *row)
