@@ -335,10 +335,19 @@ class Conventions(QObject):
         from threedmf.widgets.icons import decorate_toolbar
 
         decorate_toolbar(view.toolbar)
+        view.toolbar.installEventFilter(self)  # actions other tools add later get icons and tooltips too
         # the view's toolbar spans the window (the view between the docks is too narrow for it at 1280 px)
         view.toolbar.setMovable(False)
         window.addToolBar(Qt.ToolBarArea.TopToolBarArea, view.toolbar)
         window.addToolBarBreak(Qt.ToolBarArea.TopToolBarArea)  # notices (InfoArea) go on a row of their own
+
+    def eventFilter(self, obj, event) -> bool:  # noqa: N802 - Qt's name
+        if event.type() == QEvent.Type.ActionAdded and obj is self.window.scene_view.toolbar:
+            from PySide6.QtCore import QTimer
+            from threedmf.widgets.icons import decorate_toolbar
+
+            QTimer.singleShot(0, lambda bar=obj: decorate_toolbar(bar))  # once the action's button exists
+        return False
 
     def _action(self, name: str, text: str, slot, key=None, checkable: bool = False) -> QAction:
         action = QAction(text, self.window)

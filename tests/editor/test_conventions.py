@@ -281,3 +281,15 @@ def test_tree_labels_name_codes():
     array = new("AttributeArray", attributeType=3, reserved=0, positionOfArray=2, positionInArray=0, useArrayFlag=0,
                 values=np.zeros((2, 3), np.float32))
     assert "Normal per vertex" in node_text(array)
+
+
+def test_actions_added_later_get_icons_and_tooltips(window, qtbot):
+    from PySide6.QtGui import QAction
+
+    action = QAction("Isolate", window.scene_view)
+    action.setObjectName("view_isolate_probe")
+    action.setShortcut("I")
+    window.scene_view.toolbar.addAction(action)
+    qtbot.waitUntil(lambda: not action.icon().isNull(), timeout=2000)
+    assert action.toolTip() == "Isolate (I)"
+    window.scene_view.toolbar.removeAction(action)
