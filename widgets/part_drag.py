@@ -34,7 +34,15 @@ class PartDragController(QObject):
         self._last: np.ndarray | None = None
         self._control: str | None = None
         self.steps = 0  # commands pushed by the current or last drag
+        self._moved = False  # the picked vertices' markers must follow the next evaluation
         view.plotter.installEventFilter(self)
+        view.evaluated.connect(self._follow)
+
+    def _follow(self, *_) -> None:
+        """Redraw the picked-part markers over the moved vertices once the view has re-evaluated them."""
+        if self._moved:
+            self._moved = False
+            self.view.picking._show_selected_parts()
 
     @property
     def dragging(self) -> bool:
@@ -92,6 +100,7 @@ class PartDragController(QObject):
         if command is not None and self.view.session.push(command):
             self._last = self._last + step
             self.steps += 1
+            self._moved = True
 
     def finish(self) -> None:
         self._plane = self._last = None

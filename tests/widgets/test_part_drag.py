@@ -83,6 +83,9 @@ def test_dragging_picked_vertices_moves_them_together_in_one_undo_step(qtbot, wi
     view.render_now()
     drawn = [i for i in view.builder.scene.items if i.path == TRIMESH][0]
     assert drawn.points[:, 0].max() == pytest.approx(float(points[2][0]), abs=1e-6), "the view shows it"
+    marker = view.picking._part_actors[0].GetMapper().GetInput().GetBounds()
+    assert marker[1] == pytest.approx(float(points[2][0]), abs=1e-3) or marker[1] == pytest.approx(float(points[1][0]),
+                                                                                                   abs=1e-3)
     session.undo()
     assert first_difference(session.doc, read_bytes(SCENE)) is None
 
