@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import vtk
-from PySide6.QtCore import QEvent, QObject, Qt, Signal
+from PySide6.QtCore import QEvent, QObject, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import QMainWindow
 
@@ -251,6 +251,11 @@ class TransformHandles(QObject):
         self._frame = np.eye(3)
         self._scale = 1.0  # world length of an arm
         self._dirty = True
+        self._preview_t0 = 0.0
+        self._frame_timer = QTimer(self)  # one preview frame per event-loop turn
+        self._frame_timer.setSingleShot(True)
+        self._frame_timer.setInterval(0)
+        self._frame_timer.timeout.connect(self._draw_preview)
         self._make_actions()
         view.plotter.installEventFilter(self)  # after the view's own filter: Qt asks this one first
         self.session.selection_changed.connect(lambda *_: self._mark())
@@ -631,14 +636,24 @@ class TransformHandles(QObject):
         return factors
 
     def _preview(self) -> None:
-        """Show the drag's matrix: on the overlays always, on the real actors when the scene is cheap."""
-        t0 = time.perf_counter()
-        drag = self.drag
-        vm = vtk_matrix(drag.matrix)
+        """Show the drag's matrix: on the overlays always, on the real actors when the scene is cheap.
+
+        The matrices are set at once (any frame drawn from now on shows them); the frame itself is drawn
+        once per event-loop turn, so a burst of mouse moves costs one frame, not one each.
+        """
+        self._preview_t0 = time.perf_counter()
+        vm = vtk_matrix(self.drag.matrix)
         for actor in self._followers():
             actor.SetUserMatrix(vm)
-        for actor in drag.actors:
+        for actor in self.drag.actors:
             actor.SetUserMatrix(vm)
+        self._frame_timer.start()
+
+    def _draw_preview(self) -> None:
+        drag = self.drag
+        if drag is None:
+            return
+        t0 = min(self._preview_t0, time.perf_counter())
         self._fit()
         if drag.actors:
             self.view._render()
@@ -666,6 +681,7 @@ class TransformHandles(QObject):
         if self.drag is None:
             return
         moved = bool(self.drag.actors)
+        self._frame_timer.stop()
         self._restore()
         self.drag = None
         self._fit()
@@ -681,6 +697,7 @@ class TransformHandles(QObject):
         if drag is None:
             return False
         t0 = time.perf_counter()
+        self._frame_timer.stop()
         if drag.typed:
             typed = self._parse(drag.typed)
             if typed is not None:
@@ -690,6 +707,9 @@ class TransformHandles(QObject):
         self.drag = None
         command = self._command(drag) if drag.value and not np.allclose(drag.matrix, np.eye(4)) else None
         ok = command is not None and self.session.push(command)
+        after = getattr(command, "selection_after", None)
+        if ok and after and not self.session.selection.parts:
+            self.session.selection.set(after)  # the same objects, even once wrapped in a group
         self.last_release_ms = (time.perf_counter() - t0) * 1000
         self._mark()
         if not ok:
@@ -701,25 +721,23 @@ class TransformHandles(QObject):
         return ok
 
     def _command(self, drag: Drag):
+        """The model command for the drag: picked vertices move their points, else the objects move.
+
+        Everything goes through :func:`transform_edit.transform` (or ``transform_parts``) with the very
+        matrix the preview showed (3DMF's row-vector form is its transpose).
+        """
         from threedmf.model import transform_edit as te
 
-        doc, paths = self.session.doc, list(drag.paths)
+        doc = self.session.doc
         parts = list(self.session.selection.parts)
         if parts and self.part_editor is not None:
             return self.part_editor(doc, parts, drag.matrix)
-        if drag.mode == "move" and self._vertex_parts():
-            from threedmf.model.part_edit import move_picked_vertices
-
-            return move_picked_vertices(doc, self._vertex_parts(), tuple(float(v) for v in drag.matrix[:3, 3]))
-        if drag.mode == "move":
-            return te.move(doc, paths, tuple(float(v) for v in drag.matrix[:3, 3]), text="Move")
-        if drag.mode == "rotate":
-            return te.rotate(doc, paths, tuple(float(v) for v in drag.frame[:, drag.handle.axes[0]]), drag.value[0],
-                             pivot=tuple(drag.pivot), text="Rotate")
-        factors = self._factors(drag)
-        if np.allclose(drag.frame, np.eye(3)):
-            return te.scale(doc, paths, tuple(float(f) for f in factors), pivot=tuple(drag.pivot), text="Scale")
-        return te.transform(doc, paths, drag.matrix.T.copy(), text="Scale")  # row-vector, as 3DMF writes matrices
+        world = drag.matrix.T.copy()
+        text = drag.mode.capitalize()
+        vertices = self._vertex_parts()
+        if vertices:
+            return te.transform_parts(doc, vertices, world, text=f"{text} vertices")
+        return te.transform(doc, list(drag.paths), world, text=text)
 
     # -- typed values and status -------------------------------------------------------------
     def _parse(self, text: str) -> tuple | None:

@@ -107,6 +107,13 @@ def test_move_arrow_drag_moves_the_box_in_the_file_and_on_screen_one_undo_step(q
     assert moved[0, 1:] == pytest.approx([-0.5, 0.0]) and moved[1, 0] == pytest.approx(2 + dx)
     assert steps(view) == 1 and view.session.undo_stack.undoText() == "Move"
     assert is_background(view, 0.2, 0.0) and not is_background(view, 2 + dx - 0.1, 0.0)
+    # the moved box stays selected (now inside the group that holds its Translate); a second drag edits that Translate
+    assert view.session.selection.paths and view.handles.hit_test(*(pivot_px(view) + (dx / per_px(view) + 54, 0)))
+    drag(qtbot, view, pivot_px(view) + (dx / per_px(view) + 54, 0), pivot_px(view) + (dx / per_px(view) + 74, 0))
+    assert bounds(view)[0, 0] == pytest.approx(dx + 20 * per_px(view), abs=0.03) and steps(view) == 2
+    group = view.session.doc.roots[-1]  # wrapped once; the second drag edited the Translate in place
+    assert group.type_name == "DisplayGroup" and [m.type_name for m in group.members] == ["Translate", "Box"]
+    view.session.undo()
     view.session.undo()
     view.render_now()
     assert bounds(view) == pytest.approx(np.array([[0, -0.5, 0], [2, 0.5, 1]]))
@@ -204,7 +211,7 @@ def test_escape_cancels_the_preview_and_leaves_the_document(qtbot, view):
     view.render_now()
     assert is_background(view, 0.2, 0.0)  # the live preview moved the box, the file did not change
     assert bounds(view)[0, 0] == pytest.approx(0.0) and steps(view) == 0
-    assert view.handles.last_preview_ms > 0
+    qtbot.waitUntil(lambda: view.handles.last_preview_ms > 0, timeout=2000)  # one coalesced preview frame drawn
     qtbot.keyClick(view.plotter, Qt.Key.Key_Escape)
     qtbot.mouseRelease(view.plotter, LEFT, NONE, pt(c + (150, 0)))
     view.render_now()
