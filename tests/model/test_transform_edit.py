@@ -327,3 +327,62 @@ def test_a_state_object_is_not_moved_it_would_stop_positioning_what_follows():
     doc = _doc([new("Translate", translate=(1.0, 0.0, 0.0)), _box()])
     with pytest.raises(CommandError, match="not drawn"):
         te.move(doc, [("0",)], (1, 0, 0))
+
+
+# -- property: any scene, any selection, any edit ----------------------------------------------------
+import os  # noqa: E402
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+FUZZ = max(1, int(os.environ.get("THREEDMF_FUZZ_SCALE", "1") or 1))
+_num = st.floats(-3, 3, allow_nan=False).map(lambda v: round(v, 3))
+_transforms = st.one_of(
+    st.tuples(_num, _num, _num).map(lambda t: new("Translate", translate=t)),
+    st.tuples(st.sampled_from([0.5, 2.0, -1.0]), st.sampled_from([1.0, 3.0]), st.sampled_from([1.0, 0.25]))
+    .map(lambda s: new("Scale", scale=s)),
+    st.tuples(st.integers(0, 2), _num).map(lambda a: new("Rotate", axis=a[0], radians=a[1])),
+    st.tuples(st.integers(0, 2), _num, _num).map(lambda a: new("RotateAboutPoint", axis=a[0], radians=a[1],
+                                                                  origin=(a[2], 1.0, -a[2]))),
+    st.tuples(_num, _num).map(lambda q: new("Quaternion", quaternion=(1.0, q[0], q[1], 0.5))),
+)
+_leaf = st.one_of(_transforms, st.just(None).map(lambda _: _box()), st.just(None).map(lambda _: new("AttributeSet")))
+_members = st.recursive(st.lists(_leaf, min_size=1, max_size=4),
+                        lambda inner: st.lists(st.one_of(_leaf, inner.map(lambda ms: new("DisplayGroup", members=ms))),
+                                               min_size=1, max_size=4), max_leaves=10)
+_edit = st.one_of(
+    st.tuples(st.just("move"), st.tuples(st.tuples(_num, _num, _num))),
+    st.tuples(st.just("rotate"), st.tuples(st.sampled_from(["x", "y", "z", (1.0, 2.0, -0.5)]), st.floats(-180, 180))),
+    st.tuples(st.just("scale"), st.tuples(st.tuples(st.sampled_from([0.5, 2.0, -1.0]), st.just(1.5), st.just(0.75)))),
+)
+
+
+@settings(max_examples=40 * FUZZ, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_members, st.data(), _edit, _edit)
+def test_property_edits_move_exactly_the_selection_and_undo_restores(roots, data, first, second):
+    doc = _doc(roots)
+    drawn = drawn_paths(doc)
+    if not drawn:
+        return
+    chosen = data.draw(st.lists(st.sampled_from(drawn), min_size=1, max_size=3, unique=True))
+    start = write_bytes(doc)
+    history = History(doc)
+    selection = chosen
+    for kind, args in (first, second):
+        before = evaluate(doc)
+        outer = [p for p in selection if not any(q != p and is_within(p, q) for q in selection)]
+        pivot = te.selection_pivot(doc, outer, before)
+        world = {"move": lambda: tf.translate(args[0]), "rotate": lambda: te.rotation_matrix(
+            args[0], args[1], pivot), "scale": lambda: te.scale_matrix(args[0], pivot)}[kind]()
+        command = te.edit_selection(doc, selection, (), kind, *args)
+        history.push(command)
+        lo, hi = evaluate(doc).bounds()
+        want = expected_bounds(before, outer, world)
+        size = max(1.0, float(np.max(np.abs(np.concatenate(want)))))
+        np.testing.assert_allclose(lo, want[0], atol=1e-9 * size)
+        np.testing.assert_allclose(hi, want[1], atol=1e-9 * size)
+        selection = command.selection_after
+        assert all(doc.node_at(p).type_name == "Box" for p in selection)
+    while history.can_undo:
+        history.undo()
+    assert write_bytes(doc) == start
