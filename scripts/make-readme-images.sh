@@ -35,3 +35,9 @@ if [ -f "$CORPUS/jwwalker_Quesa__texture-interference.3dmf" ]; then
     fi
     "${RUN[@]}" "${VENV:-.venv}/bin/python" scripts/texture_workbench_screenshot.py "$CORPUS/jwwalker_Quesa__texture-interference.3dmf" docs/images/texture-workbench.png
 fi
+# The Models dock on a synthetic bank of models laid out as a game's *_Models file (no game artwork; README: model banks)
+RUN=()
+if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then
+    RUN=(xvfb-run -a -s "-screen 0 1920x1080x24 -nolisten tcp")
+fi
+"${RUN[@]}" "${VENV:-.venv}/bin/python" scripts/models_dock_screenshot.py docs/images/models-dock.png

@@ -27,7 +27,7 @@ from PySide6.QtWidgets import QLabel, QListWidget, QListWidgetItem, QVBoxLayout,
 
 from threedmf.model.paths import parse_path
 from threedmf.model.targets import ModelInfo, models
-from threedmf.model.tree_index import name_of
+from threedmf.model.tree_index import geometry_counts, name_of
 
 from .background import Task
 
@@ -48,11 +48,16 @@ def bank_models(doc) -> list[ModelInfo]:
     """The models of a bank file (one outer group whose members are the models), else an empty list.
 
     The game's numbering (``targets.models``) also counts a lone top-level
-    group as one model; a list of one is no bank, so it is left out.
+    group as one model, and the members of a scene's one group as models;
+    a bank is at least two models, mostly groups (a Nanosaur bank has a few
+    bare TriMeshes among them).
     """
     found = models(doc)
     if len(found) < 2 or any(len(parse_path(m.path)) != 2 for m in found):
         return []
+    groups = sum(doc.node_at(parse_path(m.path)).members is not None for m in found)
+    if groups < 2 or 2 * groups < len(found):
+        return []  # one group of assorted objects (a scene), not a bank of models
     return found
 
 
@@ -65,7 +70,11 @@ def model_title(doc, info: ModelInfo) -> str:
         name = first.type_name if first is not None else node.type_name
     else:
         name = f"'{name}'"
-    return f"{info.index}  {name}\n{info.triangles:,} triangles"
+    if info.triangles:
+        return f"{info.index}  {name}\n{info.triangles:,} triangles"
+    kinds, triangles = geometry_counts(node)
+    what = f"{triangles:,} triangles" if triangles else ", ".join(f"{k} ×{v}" for k, v in list(kinds.items())[:2])
+    return f"{info.index}  {name}\n{what or 'no geometry'}"
 
 
 class ModelsDock(QWidget):
@@ -96,7 +105,6 @@ class ModelsDock(QWidget):
         self.list.setIconSize(QSize(self.size, self.size))
         self.list.setGridSize(QSize(self.size + 40, self.size + 44))
         self.list.setWordWrap(True)
-        self.list.setUniformItemSizes(True)
         self.list.itemClicked.connect(self._clicked)
         self.list.itemDoubleClicked.connect(self._double_clicked)
         self.note = QLabel("This file is not a bank of models.", self)
@@ -150,6 +158,7 @@ class ModelsDock(QWidget):
             item.setToolTip(f"model {info.index} of the file ({info.path}): {len(info.meshes)} mesh(es), "
                             f"{info.triangles:,} triangles, {info.points:,} points")
             item.setTextAlignment(Qt.AlignmentFlag.AlignHCenter | Qt.AlignmentFlag.AlignTop)
+            item.setSizeHint(self.list.gridSize())
             image = self._cached(info.index)
             if image is not None:
                 item.setIcon(QIcon(QPixmap.fromImage(image)))

@@ -96,3 +96,14 @@ def test_click_selects_and_double_click_isolates_the_model(qtbot, tmp_path):
         qtbot.mouseDClick(dock.list.viewport(), Qt.MouseButton.LeftButton, pos=rect.center())
     assert session.hidden == {("0", "m0"), ("0", "m2")}
     assert session.is_hidden(("0", "m2", "m0")) and not session.is_hidden(("0", "m1", "m0"))
+
+
+def test_one_group_of_assorted_objects_is_a_scene_not_a_bank():
+    from threedmf.widgets.models_dock import bank_models
+
+    scene = Document(roots=[new("DisplayGroup", members=[new("Box"), new("Cone"), new("DisplayGroup", members=[new("Box")])])])
+    assert bank_models(scene) == []
+    assert bank_models(Document(roots=[new("DisplayGroup", members=[new("Box")])])) == []  # one model: no bank
+    mixed = synthetic_bank(3)
+    mixed.roots[0].members.append(new("TriMesh"))  # a bare TriMesh among the groups (as in Nanosaur banks)
+    assert bank_models(mixed) == models(mixed) and len(models(mixed)) == 3  # numbered exactly as the game does
