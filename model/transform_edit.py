@@ -32,7 +32,13 @@ edited place, the new transform is ``M' = M @ L @ W @ inv(L)``.  A path
 through a Reference (``.../r/...``) edits that *use*: the outermost Reference
 on the path is what moves (the shared target is left alone).  Several objects
 give one :class:`TransformEdit` (one undo step); edits of one drag carry the
-same ``control`` and merge into one step.
+same ``control`` and merge into one step.  ``selection_after`` names the same
+objects once the edit is done (a wrapped object is one level deeper), so the
+next step of a drag edits the new transform in place instead of wrapping again.
+A selected state object (a transform, style, attribute set) is refused: wrapping
+it would stop it applying to what follows.  Picked vertices
+(:func:`transform_parts`, :func:`move_parts`) move their own points through a
+SetArrayElements per object, in that object's local frame.
 """
 from __future__ import annotations
 
