@@ -55,6 +55,7 @@ from .session_api import SessionAPI
 from .scene_vtk import VIEWS, numpy_image, set_camera
 from .view_picking import PickController
 from .vtk_widget import ViewportWidget
+from .lod import LevelOfDetail
 from .part_drag import PartDragController
 from .measure_view import MeasureController
 from .handles import TransformHandles
@@ -600,6 +601,7 @@ class SceneView(QWidget):
         self._after_orbit.setInterval(250)
         self._after_orbit.timeout.connect(self._refresh_backdrop)
         self.plotter.iren.add_observer("EndInteractionEvent", lambda *_: self._after_orbit.start())
+        self.lod = LevelOfDetail(self)  # big meshes orbit as decimated copies made in the background
 
     def _maybe_clean(self) -> None:
         if not self.overlay.GetViewProps().GetNumberOfItems() or not self.overlay.GetDraw():
