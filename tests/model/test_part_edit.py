@@ -152,3 +152,52 @@ def test_picked_parts_commands_group_by_object():
     assert len(history.done) == 1 and doc.node_at(path)["points"][[0, 3], 1].tolist() == [2, 3]
     history.undo()
     assert first_difference(doc, read_bytes(TRIMESH_SRC)) is None
+
+
+def _fan_trimesh(n: int) -> bytes:
+    """A TriMesh fan of n triangles around point 0, with triangle colours, edge values and vertex normals."""
+    angles = np.linspace(0, np.pi, n + 1)
+    pts = [(0.0, 0.0, 0.0)] + [(round(float(np.cos(a)), 6), round(float(np.sin(a)), 6), 0.0) for a in angles]
+    tris = " ".join(f"0 {i} {i + 1}" for i in range(1, n + 1))
+    edges = " ".join(f"0 {i} {i - 2} {i - 1}" for i in range(2, n + 1))  # spoke i between triangles i-2 and i-1
+    p = " ".join(f"{x:.6f} {y:.6f} {z}" for x, y, z in pts)
+    lo, hi = np.min(np.float32(pts), axis=0), np.max(np.float32(pts), axis=0)
+    box = " ".join(f"{v:.9g}" for v in (*lo, *hi))
+    colours = " ".join(f"{i / n:.4f} 0 1" for i in range(n))
+    edge_values = " ".join(str(i) for i in range(n - 1))
+    normals = " ".join("0 0 1" for _ in pts)
+    return (f"3DMetafile ( 1 6 Normal toc> )\nContainer ( TriMesh ( {n} 1 {n - 1} 1 {len(pts)} 1 {tris} {edges} {p} "
+            f"{box} False )\n AttributeArray ( 5 0 0 0 0 {colours} )\n AttributeArray ( 4 0 1 0 0 {edge_values} )\n"
+            f" AttributeArray ( 3 0 2 0 0 {normals} ) )\n").encode()
+
+
+try:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+except ImportError:  # pragma: no cover - hypothesis is a test dependency
+    given = None
+
+if given is not None:
+    @settings(max_examples=15, deadline=None)
+    @given(st.integers(2, 9).flatmap(lambda n: st.tuples(st.just(n), st.sets(st.integers(0, n - 1), min_size=1,
+                                                                             max_size=n - 1))))
+    def test_property_trimesh_delete_keeps_every_array_in_step(case):
+        n, gone = case
+        src = _fan_trimesh(n)
+        doc = read_bytes(src)
+        history = History(doc)
+        before = doc.node_at("0")
+        colours = np.asarray(before.children[0]["values"]).reshape(-1, 3).copy()
+        tris = np.asarray(before["triangles"]).copy()
+        history.push(delete_faces(doc, "0", gone))
+        mesh = doc.node_at("0")
+        keep = [i for i in range(n) if i not in gone]
+        assert mesh["triangles"].tolist() == tris[keep].tolist()
+        assert np.asarray(mesh.children[0]["values"]).reshape(-1, 3).tolist() == colours[keep].tolist()
+        assert len(np.asarray(mesh.children[1]["values"]).reshape(-1)) == mesh["numEdges"] == len(mesh["edges"])
+        te = mesh["edges"][:, 2:].astype(np.int64)
+        assert np.all((te == NONE) | (te < mesh["numTriangles"])) and np.all((te != NONE).any(axis=1))
+        assert _clean(doc) == []
+        _reload_equal(doc)
+        history.undo()
+        assert first_difference(doc, read_bytes(src)) is None
