@@ -201,3 +201,53 @@ if given is not None:
         _reload_equal(doc)
         history.undo()
         assert first_difference(doc, read_bytes(src)) is None
+
+
+def _strip_mesh(n: int, holes: set, coloured: list, include: bool) -> bytes:
+    """A Mesh strip of n unit quads (some with a hole), a face set list colouring ``coloured`` faces, one corner."""
+    verts, records = [], []
+    for i in range(n):
+        base = len(verts)
+        verts += [(i, 0, 0), (i + 1, 0, 0), (i + 1, 1, 0), (i, 1, 0)]
+        records.append(f"4 {base} {base + 1} {base + 2} {base + 3}")
+        if i in holes:
+            h = len(verts)
+            verts += [(i + 0.25, 0.25, 0), (i + 0.25, 0.75, 0), (i + 0.75, 0.75, 0), (i + 0.75, 0.25, 0)]
+            records.append(f"-4 {h} {h + 1} {h + 2} {h + 3}")
+    v = " ".join(f"{x} {y} {z}" for x, y, z in verts)
+    if include:
+        head = f"{n} Include {len(coloured)} " + " ".join(map(str, coloured))
+    else:
+        others = [i for i in range(n) if i not in coloured]
+        head = f"{n} Exclude {len(others)} " + " ".join(map(str, others))
+    sets = " ".join(f"Container ( AttributeSet ( ) DiffuseColor ( {f / n:.4f} 0 0 ) )" for f in coloured)
+    return (f"3DMetafile ( 1 6 Normal toc> )\nContainer ( Mesh ( {len(verts)} {v} {n} {len(holes)} {' '.join(records)} )\n"
+            f" Container ( FaceAttributeSetList ( {head} ) {sets} )\n"
+            f" Container ( MeshCorners ( 1  1 2 0 {n - 1} ) Container ( AttributeSet ( ) Normal ( 0 0 1 ) ) ) )\n").encode()
+
+
+if given is not None:
+    @settings(max_examples=15, deadline=None)
+    @given(st.integers(2, 7).flatmap(lambda n: st.tuples(
+        st.just(n), st.sets(st.integers(0, n - 1), min_size=1, max_size=n - 1), st.sets(st.integers(0, n - 1)),
+        st.sets(st.integers(0, n - 1), min_size=1), st.booleans())))
+    def test_property_mesh_delete_keeps_holes_sets_and_corners_with_their_faces(case):
+        n, gone, holes, coloured, include = case
+        src = _strip_mesh(n, holes, sorted(coloured), include)
+        doc = read_bytes(src)
+        history = History(doc)
+        colour_of = {f: a["DiffuseColor"] for f, a in resolve_set_list(doc.node_at("0").children[0]).items()}
+        history.push(delete_faces(doc, "0", gone))
+        mesh = doc.node_at("0")
+        keep = [i for i in range(n) if i not in gone]
+        assert mesh["nFaces"] == len(keep) and mesh["nContours"] == len(holes - gone)
+        assert len(mesh["faces"]) == mesh["nFaces"] + mesh["nContours"]
+        now = {f: a["DiffuseColor"] for f, a in resolve_set_list(mesh.children[0]).items()}
+        assert now == {k: colour_of[f] for k, f in enumerate(keep) if f in colour_of}
+        corners = mesh.children[1]
+        expected = [keep.index(f) for f in (0, n - 1) if f in keep]
+        assert corners["corners"].values.tolist() == expected and len(corners.children) == corners["nCorners"]
+        assert _clean(doc) == []
+        _reload_equal(doc)
+        history.undo()
+        assert first_difference(doc, read_bytes(src)) is None
