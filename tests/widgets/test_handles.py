@@ -226,3 +226,33 @@ def test_select_mode_shows_no_handles_and_clicks_still_pick(qtbot, view):
     assert view.handles.mode == "select" and view.handles.hit_test(*pivot_px(view)) is None
     qtbot.mouseClick(view.plotter, LEFT, NONE, view.world_to_widget((-1.5, 1.0, 0)))
     assert view.session.selection.paths == ()
+
+
+def test_local_axes_follow_the_objects_matrix_and_edit_it_in_place(qtbot):
+    """A Matrix turning x into y in front of a Box: in local mode the x arrow points up the screen, and dragging
+    it moves the box along world y by editing that Matrix (no new group)."""
+    from threedmf.editor.session import Session
+    from threedmf.widgets.scene_view import SceneView
+
+    text = SCENE.replace(b"Box ( 2 0 0  0 1 0  0 0 1  0 -0.5 0 )",
+                         b"Matrix ( 0 1 0 0  -1 0 0 0  0 0 1 0  0 0 0 1 )\nBox ( 1 0 0  0 1 0  0 0 1  0 -0.5 0 )")
+    view = SceneView(Session(read_bytes(text)))
+    qtbot.addWidget(view)
+    view.resize(820, 560)
+    view.show()
+    qtbot.waitExposed(view)
+    try:
+        view.session.select([("2",)])
+        view.handles.local_action.trigger()
+        mode(qtbot, view, "W")
+        assert view.handles.local
+        c = view.world_to_widget((0.0, 0.5, 0.5))
+        c = np.array([c.x(), c.y()], float)
+        assert view.handles.hit_test(*(c + (0, -0.6 * HANDLE_PX))) == Handle("axis", (0,))
+        drag(qtbot, view, c + (0, -0.6 * HANDLE_PX), c + (0, -0.6 * HANDLE_PX - 40))
+        b = bounds(view)
+        assert b[0, 1] == pytest.approx(40 * per_px(view), abs=0.03) and b[0, 0] == pytest.approx(-0.5)
+        assert [r.type_name for r in view.session.doc.roots[1:]] == ["Matrix", "Box"]
+        assert "(local)" in view.handles.status_text
+    finally:
+        view.shutdown()
