@@ -94,11 +94,14 @@ def apply_orbit_style(view, style: str) -> None:
 
 
 def apply_background(view, colour: str) -> None:
-    """The view's background (the file's ImageClearColor, when it has one, is not overridden by the view)."""
+    """The view's background for files without an ImageClearColor (a file's own colour wins, as in ``3dmf render``)."""
     c = QColor(colour)
-    view.renderer.SetBackground(c.redF(), c.greenF(), c.blueF())
+    view.default_background = (c.redF(), c.greenF(), c.blueF())
     view.background_colour = c.name()
-    view.render_now()
+    scene = view.builder.scene
+    if scene is None or scene.clear_color is None:
+        view.renderer.SetBackground(*view.default_background)
+        view._render()  # a full frame: the saved backdrop image still has the old colour
 
 
 def zoom_to_point(view, x: float, y: float, factor: float) -> None:
@@ -328,7 +331,8 @@ class Conventions(QObject):
         view = window.scene_view
         self.wheel = WheelZoom(view, self.prefs.zoom_to_cursor)
         apply_orbit_style(view, self.prefs.orbit_style)
-        apply_background(view, self.prefs.background)
+        if self.prefs.q.contains("view/background"):  # else the view keeps its own default, exactly
+            apply_background(view, self.prefs.background)
         self.status = StatusInfo(window)
         self.actions: dict[str, QAction] = {}
         self._menus()

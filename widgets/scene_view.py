@@ -531,7 +531,9 @@ class SceneView(QWidget):
 
     def _show_scene(self, scene) -> None:
         """Background, highlight, cameras and a reset view for a newly built scene, then one frame."""
-        color = scene.clear_color[1:4] if scene.clear_color is not None else DEFAULT_BACKGROUND
+        # the file's ImageClearColor, else the user's background (Edit > Preferences sets default_background)
+        color = scene.clear_color[1:4] if scene.clear_color is not None else getattr(self, "default_background",
+                                                                                      DEFAULT_BACKGROUND)
         self.renderer.SetBackground(*color)
         self.highlight.show(self.session.selection.paths)
         self._refresh_cameras()

@@ -193,8 +193,13 @@ def test_preferences_persisted(window, tmp_path, qtbot):
     dialog.orbit_box.setCurrentIndex(1)
     dialog.zoom_box.setChecked(False)
     dialog.accept()
-    r, g, b = window.scene_view.renderer.GetBackground()
-    assert (round(r * 255), round(g * 255), round(b * 255)) == (0x20, 0x40, 0x60)
+    view = window.scene_view
+    assert view.pixel_at(2, 2) == (38, 43, 56)  # the sample's own ImageClearColor (0.15 0.17 0.22) wins
+    window.file_ops.new_document()
+    qtbot.waitUntil(lambda: view.builder.scene is not None and view.builder.scene.clear_color is None, timeout=5000)
+    view.wait_build(20)
+    view.render_now()
+    assert view.pixel_at(2, 2) == (0x20, 0x40, 0x60)  # a file without one shows the user's background
     assert window.conventions.wheel.enabled is False
     stored = QSettings(str(ini), QSettings.Format.IniFormat)
     assert stored.value("view/background") == "#204060"
