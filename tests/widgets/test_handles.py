@@ -256,3 +256,33 @@ def test_local_axes_follow_the_objects_matrix_and_edit_it_in_place(qtbot):
         assert "(local)" in view.handles.status_text
     finally:
         view.shutdown()
+
+
+def test_a_picked_vertex_moves_its_point_not_the_object(qtbot):
+    from threedmf.editor.session import Session
+    from threedmf.model.selection import PartRef
+    from threedmf.widgets.scene_view import SceneView
+
+    text = SCENE.replace(b"Box ( 2 0 0  0 1 0  0 0 1  0 -0.5 0 )",
+                         b"TriMesh ( 2 0 0 0 4 0  0 1 2  0 2 3  -1 -0.5 0  1 -0.5 0  1 0.5 0  -1 0.5 0"
+                         b"  -1 -0.5 0 1 0.5 0 False )")
+    view = SceneView(Session(read_bytes(text)))
+    qtbot.addWidget(view)
+    view.resize(820, 560)
+    view.show()
+    qtbot.waitExposed(view)
+    try:
+        view.session.select([BOX], PartRef(BOX, "vertex", 2))  # the corner (1, 0.5, 0)
+        mode(qtbot, view, "W")
+        c = view.world_to_widget((1.0, 0.5, 0.0))
+        c = np.array([c.x(), c.y()], float)
+        assert view.handles.hit_test(*(c + (0.6 * HANDLE_PX, 0))) == Handle("axis", (0,))
+        drag(qtbot, view, c + (0.6 * HANDLE_PX, 0), c + (0.6 * HANDLE_PX + 30, 0))
+        points = np.asarray(view.session.doc.roots[-1].fields["points"], float).reshape(-1, 3)
+        assert points[2, 0] == pytest.approx(1 + 30 * per_px(view), abs=0.03)
+        assert np.allclose(np.delete(points, 2, axis=0), [[-1, -0.5, 0], [1, -0.5, 0], [-1, 0.5, 0]])
+        assert steps(view) == 1 and view.session.doc.roots[-1].type_name == "TriMesh"
+        view.session.undo()
+        assert np.allclose(np.asarray(view.session.doc.roots[-1].fields["points"], float).reshape(-1, 3)[2], [1, 0.5, 0])
+    finally:
+        view.shutdown()
