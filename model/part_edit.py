@@ -15,7 +15,7 @@ import numpy as np
 from .commands import Batch, Command, CommandError, Delete, SetArrayElements, SetFields
 from .document import Document
 from .paths import CHILD_FMT, parse_path
-from .scene.evaluate import Hooks, State, deref, set_list_members, walk
+from .scene.evaluate import Hooks, State, StopTraversal, deref, set_list_members, walk
 from .values import Ragged
 
 Path = tuple[str, ...]
@@ -34,9 +34,11 @@ class _MatrixAt(Hooks):
         self.matrix: np.ndarray | None = None
 
     def enter(self, node, path, state: State) -> bool:
-        if self.matrix is None and tuple(path) == self.target:
+        if tuple(path) == self.target:
             self.matrix = np.array(state.matrix, np.float64)
-        return True
+            raise StopTraversal  # found: nothing after it matters
+        # other geometry is skipped, so finding the matrix never tessellates the scene (a drag asks on every move)
+        return node.type is None or node.type.category != "geometry"
 
 
 def local_matrix(doc: Document, path: Path | str) -> np.ndarray:
