@@ -286,3 +286,32 @@ def test_a_picked_vertex_moves_its_point_not_the_object(qtbot):
         assert np.allclose(np.asarray(view.session.doc.roots[-1].fields["points"], float).reshape(-1, 3)[2], [1, 0.5, 0])
     finally:
         view.shutdown()
+
+
+def test_the_main_window_has_the_modes_in_the_view_menu_and_the_drag_in_the_status_bar(qtbot, tmp_path):
+    from tests.conftest import main_window, open_and_wait
+
+    path = tmp_path / "scene.3dmf"
+    path.write_bytes(SCENE)
+    win = main_window(tmp_path)
+    win.resize(1300, 850)
+    win.show()
+    qtbot.waitExposed(win)
+    open_and_wait(qtbot, win, path)
+    try:
+        menu = win.findChild(type(win.menuBar().actions()[0].menu()), "viewMenu")
+        names = {a.objectName() for a in menu.actions()}
+        assert {"view_mode_select", "view_mode_move", "view_mode_rotate", "view_mode_scale", "view_local_axes"} <= names
+        view = win.scene_view
+        view.session.select([BOX])
+        win.scene_view.handles.mode_actions["move"].trigger()
+        view.render_now()
+        c = pivot_px(view)
+        drag(qtbot, view, c + (50, 0), c + (80, 0), release=False)
+        assert win.statusBar().currentMessage().startswith("Move X (world): ")
+        qtbot.keyClick(view.plotter, Qt.Key.Key_Escape)
+        assert "cancelled" in win.statusBar().currentMessage() and view.session.undo_stack.count() == 0
+        qtbot.mouseRelease(view.plotter, LEFT, NONE, pt(c + (80, 0)))
+    finally:
+        win.file_ops.ask_save = lambda name: "discard"
+        win.close()
