@@ -5,7 +5,8 @@ drag: every picked vertex follows the mouse together, in the plane through the
 grabbed vertex facing the camera, or along ``axis`` when one is set (a handle's
 axis).  Each mouse move pushes :func:`threedmf.model.part_edit.move_picked_vertices`
 with the drag's own control key, so the history merges the drag into one undo
-step and the view redraws each step as a live preview.
+step and the view redraws each step as a live preview; Escape during the drag puts
+the vertices back.
 """
 from __future__ import annotations
 
@@ -121,4 +122,14 @@ class PartDragController(QObject):
         if kind == QEvent.Type.MouseButtonRelease and event.button() == Qt.MouseButton.LeftButton:
             self.finish()
             return True
+        if kind == QEvent.Type.KeyPress and event.key() == Qt.Key.Key_Escape:
+            self.cancel()
+            return True
         return False
+
+    def cancel(self) -> None:
+        """Escape during a drag: the vertices go back where they were (the drag's one merged step is undone)."""
+        if self._plane is not None and self.steps:
+            self.view.session.undo()
+        self.steps = 0
+        self.finish()

@@ -88,6 +88,13 @@ def test_dragging_picked_vertices_moves_them_together_in_one_undo_step(qtbot, wi
                                                                                                    abs=1e-3)
     session.undo()
     assert first_difference(session.doc, read_bytes(SCENE)) is None
+    view.render_now()
+    qtbot.mousePress(view.plotter, Qt.MouseButton.LeftButton, pos=start)  # a drag cancelled with Escape
+    qtbot.mouseMove(view.plotter, view.world_to_widget((0.3, 0.3, 0)))
+    assert view.part_drag.dragging and session.doc.node_at(TRIMESH)["points"][2][0] > 0
+    qtbot.keyPress(view.plotter, Qt.Key.Key_Escape)
+    qtbot.mouseRelease(view.plotter, Qt.MouseButton.LeftButton, pos=view.world_to_widget((0.3, 0.3, 0)))
+    assert not view.part_drag.dragging and first_difference(session.doc, read_bytes(SCENE)) is None
 
 
 def test_delete_removes_picked_faces_of_a_trimesh_and_a_mesh(qtbot, window):
