@@ -742,7 +742,7 @@ class TransformHandles(QObject):
     # -- typed values and status -------------------------------------------------------------
     def _parse(self, text: str) -> tuple | None:
         """The typed numbers as the drag's value (comma separated for a plane or the centre)."""
-        drag = self.drag if self.drag is not None else None
+        drag = self.drag
         try:
             numbers = tuple(float(v) for v in text.split(",") if v.strip() not in ("", "-", "."))
         except ValueError:
