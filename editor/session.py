@@ -69,7 +69,7 @@ class Session(QObject):
         if change.structure:
             self.selection.drop_stale()
             self.hidden = {p for p in self.hidden if self.exists(p)}
-        forget_texts()  # tree row texts summarise subtrees: any edit may change them
+        forget_texts(self.doc, [*change.fields, *change.structure])  # group rows sum their subtrees
         self.changed.emit(change)
 
     # -- documents ------------------------------------------------------------------

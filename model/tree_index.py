@@ -10,6 +10,7 @@ for the matches someone looks at.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from collections import Counter
 from itertools import repeat
 from operator import attrgetter
 
@@ -50,8 +51,8 @@ def node_text(node: Node, definition: Path | None = None) -> str:
         cached = _TEXTS.get(id(node))
         if cached is not None and cached[0] is node:
             return cached[1]
-        text = _group_text(node)
-        _TEXTS[id(node)] = (node, text)
+        text, via_ref = _group_text(node)
+        _TEXTS[id(node)] = (node, text, via_ref)
         return text
     summary = describe(node)
     return f"{node.type_name}{_label(node)}" + (f" — {summary}" if summary else "")
@@ -63,13 +64,28 @@ def _label(node: Node) -> str:
 
 #: id(group) -> (group, row text): a group's text sums its whole subtree, so it is made once per node and
 #: kept until :func:`forget_texts` (the Session calls it on every change event and on a new document).
-_TEXTS: dict[int, tuple[Node, str]] = {}
+_TEXTS: dict[int, tuple[Node, str, bool]] = {}  # (group, text, reaches geometry through a Reference)
 NAME_ELEMENT = "Apple Computer, Inc.:NameElement"
 
 
-def forget_texts() -> None:
-    """Drop the cached group row texts (after any edit: a change deep inside alters its ancestors' counts)."""
-    _TEXTS.clear()
+def forget_texts(doc: Document | None = None, paths=None) -> None:
+    """Drop cached group row texts: all of them, or (``doc`` and changed ``paths``) those a change can alter.
+
+    A change alters the counts of the groups along its path, and of any
+    group that reaches geometry through a Reference (those are dropped too,
+    since what they reach is not on the path).
+    """
+    if doc is None or paths is None or len(paths) > 1000:
+        _TEXTS.clear()
+        return
+    for path in paths:
+        for i in range(1, len(path) + 1):
+            try:
+                _TEXTS.pop(id(doc.node_at(path[:i])), None)
+            except (KeyError, IndexError, ValueError):
+                break
+    for key in [k for k, (_, _, via_ref) in _TEXTS.items() if via_ref]:
+        del _TEXTS[key]
 
 
 def name_of(node: Node) -> str | None:
@@ -91,34 +107,84 @@ def name_of(node: Node) -> str | None:
 
 
 def geometry_counts(node: Node) -> tuple[dict[str, int], int]:
-    """(geometries by type name in order of first appearance, triangles) under a group, references followed.
+    """(geometries by type name, triangles) under a group, references followed once (see :func:`_counts`)."""
+    kinds, triangles, _ = _counts(node)
+    return kinds, triangles
+
+
+def _counts(node: Node) -> tuple[dict[str, int], int, bool]:
+    """(geometries by type name, triangles) under a group, references followed once.
 
     Triangles are the TriMeshes' ``numTriangles`` plus one per Triangle: the
     numbers a modder compares with the game's budget; other geometry is
     counted but not tessellated here (that would cost a scene evaluation).
+    Each member list is tallied by type in C (``Counter`` over the types), so
+    a group of 100k meshes costs tens of milliseconds, once per node.
     """
     kinds: dict[str, int] = {}
     triangles = 0
-    stack = [node]
+    via_ref = False
     seen: set[int] = set()
-    while stack:
-        n = stack.pop()
-        if isinstance(n, Ref):
-            n = n.target
-            if n is None or id(n) in seen:
+    # (list, positions of its nested groups and references, next such position, start of the next run):
+    # the runs between them are tallied in bulk, nested ones entered in file order (the first geometry comes first)
+    work: list[tuple[list[Node], list[int], int, int]] = []
+
+    def nested(lst: list[Node]) -> list[int]:
+        return [k for k, m in enumerate(lst) if m.members or isinstance(m, Ref)]
+
+    if node.members:
+        work.append((node.members, nested(node.members), 0, 0))
+    while work:
+        lst, nests, k, start = work.pop()
+        end = nests[k] if k < len(nests) else len(lst)
+        triangles += _tally(lst[start:end], kinds)
+        if k >= len(nests):
+            continue
+        work.append((lst, nests, k + 1, end + 1))
+        m = lst[end]
+        if isinstance(m, Ref):
+            via_ref = True
+            m = m.target
+            if m is None or id(m) in seen:
                 continue
-            seen.add(id(n))
-        t = n.type
+            seen.add(id(m))
+            triangles += _tally([m], kinds)
+        if m.members:
+            work.append((m.members, nested(m.members), 0, 0))
+    return kinds, triangles, via_ref
+
+
+def _tally(run: list[Node], kinds: dict[str, int]) -> int:
+    """Add a run of objects' geometry to ``kinds`` by type (counted in C); returns their triangles."""
+    triangles = 0
+    if len(run) < 16:  # a model's few meshes: a plain loop beats making a Counter
+        for m in run:
+            t = m.type
+            if t is not None and t.category == "geometry":
+                kinds[t.name] = kinds.get(t.name, 0) + 1
+                if t.name in ("TriMesh", "Triangle"):
+                    triangles += _triangles([m])
+        return triangles
+    for t, c in Counter(map(attrgetter("type"), run)).items():
         if t is not None and t.category == "geometry":
-            kinds[t.name] = kinds.get(t.name, 0) + 1
-            if t.name == "TriMesh":
-                count = n.fields.get("numTriangles")
-                triangles += int(count) if isinstance(count, (int, np.integer)) else 0
-            elif t.name == "Triangle":
-                triangles += 1
-        if n.members:
-            stack.extend(reversed(n.members))
-    return kinds, triangles
+            kinds[t.name] = kinds.get(t.name, 0) + c
+            if t.name in ("TriMesh", "Triangle"):
+                triangles += _triangles([m for m in run if m.type is t])
+    return triangles
+
+
+def _triangles(nodes: list[Node]) -> int:
+    """Triangles of TriMeshes (their ``numTriangles``) and Triangles (one each) among ``nodes``."""
+    total = 0
+    for n in nodes:
+        if n.type is None:
+            continue
+        if n.type.name == "Triangle":
+            total += 1
+        elif n.type.name == "TriMesh":
+            count = n.fields.get("numTriangles")
+            total += int(count) if isinstance(count, (int, np.integer)) else 0
+    return total
 
 
 def _plural(word: str, n: int) -> str:
@@ -127,19 +193,19 @@ def _plural(word: str, n: int) -> str:
     return word + ("es" if word.endswith(("s", "sh", "ch", "x")) else "s")
 
 
-def _group_text(node: Node) -> str:
+def _group_text(node: Node) -> tuple[str, bool]:
     """``DisplayGroup 'Ant' — 3 TriMeshes, 1,204 triangles`` or ``DisplayGroup — TriMesh ×3, 1,204 triangles``.
 
     Named (NameElement, else label): the name and how many geometries;
     unnamed: named by its first geometry type (and the next one), so a bank
     of models reads as a list of what each model is.
     """
-    kinds, triangles = geometry_counts(node)
+    kinds, triangles, via_ref = _counts(node)
     name = name_of(node) or node.label
     head = f"{node.type_name} '{name}'" if name else node.type_name
     if not kinds:
         summary = describe(node)
-        return head + (f" — {summary}" if summary else (" — empty" if not node.members else ""))
+        return head + (f" — {summary}" if summary else (" — empty" if not node.members else "")), via_ref
     total = sum(kinds.values())
     if name:
         only = next(iter(kinds)) if len(kinds) == 1 else None
@@ -152,7 +218,7 @@ def _group_text(node: Node) -> str:
             parts[0] += f" + {rest:,} more"
     if triangles:
         parts.append(f"{triangles:,} {_plural('triangle', triangles)}")
-    return f"{head} — {', '.join(parts)}"
+    return f"{head} — {', '.join(parts)}", via_ref
 
 
 _DRAWN = frozenset({"geometry", "group"})

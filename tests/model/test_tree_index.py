@@ -152,3 +152,17 @@ def test_isolating_hides_only_the_drawn_siblings_along_the_ancestry():
     assert isolating_hidden(d, [("1", "m2", "m1"), ("1", "m0")]) == {("1", "m1"), ("1", "m3"), ("2",),
                                                                         ("1", "m2", "m0")}
     assert isolating_hidden(d, [("1",), ("1", "m1", "m0")]) == {("2",)}  # an isolated group shows all of itself
+
+
+def test_a_change_forgets_only_the_texts_along_its_path_and_those_through_references():
+    from threedmf.model.tree_index import _TEXTS, forget_texts, node_text
+
+    inner = new("DisplayGroup", members=[_trimesh(2)])
+    other = new("DisplayGroup", members=[_trimesh(3)])
+    via = new("DisplayGroup", members=[Ref(other.members[0])])
+    d = Document(roots=[new("DisplayGroup", members=[inner]), other, via])
+    forget_texts()
+    texts = [node_text(n) for n in (d.roots[0], inner, other, via)]
+    assert texts[0] == "DisplayGroup — TriMesh ×1, 2 triangles" and len(_TEXTS) == 4
+    forget_texts(d, [("0", "m0", "m0")])  # the mesh inside ``inner`` changed
+    assert {id(n) for n, _, _ in _TEXTS.values()} == {id(other)}  # its ancestors and the referencing group went
