@@ -8,6 +8,11 @@
 2. A scene of 10k small objects (each a Box or Triangle in its own container
    with its own colour): evaluation and actor-building time per object.
 
+3. Start-up (``--startup``, or first by default): wall time of ``3dmf render`` of the bundled
+   sample in a fresh process (target <= 1.0 s when the machine is idle), next to same-run
+   baselines: ``python -c pass`` and importing only the VTK modules the render path loads;
+   and ``3dmf pick`` (no render window) and a 2-file ``3dmf render a b -o folder/``.
+
 Rendering is off-screen (EGL without a display), 1280x800, multisampling off,
 as in the editor's view. A same-run baseline renders the same triangles
 handed straight to VTK from numpy (no 3DMF reading or evaluation).
@@ -160,10 +165,52 @@ def bench_many(path: Path) -> None:
           f"{per:.0f} us per object (target <= 50 us: {'MET' if per <= 50 else 'MISSED'}); first render {t3 - t2:.3f} s")
 
 
+SAMPLE = ROOT / "editor" / "samples" / "sample.3dmf"
+VTK_ONLY = ("import vtkmodules.vtkCommonCore, vtkmodules.vtkCommonDataModel, vtkmodules.vtkRenderingCore, "
+            "vtkmodules.vtkRenderingOpenGL2, vtkmodules.vtkFiltersCore, vtkmodules.vtkIOImage")
+
+
+def wall_s(argv: list[str], runs: int = 5) -> float:
+    """Median wall time of a fresh process running ``argv`` (seconds)."""
+    import statistics
+    import subprocess
+
+    times = []
+    for _ in range(runs):
+        t = time.perf_counter()
+        subprocess.run(argv, check=True, capture_output=True, cwd=ROOT)
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def bench_startup(runs: int) -> None:
+    py = sys.executable
+    folder = Path(tempfile.mkdtemp(prefix="3dmf-startup-bench-"))
+    second = folder / "copy.3dmf"
+    second.write_bytes(SAMPLE.read_bytes())
+    bare = wall_s([py, "-c", "pass"], runs)
+    vtk_only = wall_s([py, "-c", VTK_ONLY], runs)
+    render = wall_s([py, "-m", "threedmf.editor.cli", "render", str(SAMPLE), "-o", str(folder / "s.png")], runs)
+    two = wall_s([py, "-m", "threedmf.editor.cli", "render", str(SAMPLE), str(second), "-o", str(folder / "out") + "/"], runs)
+    pick = wall_s([py, "-m", "threedmf.editor.cli", "pick", str(SAMPLE), "--at", "400,300"], runs)
+    verdict = "met" if render <= 1.0 else "NOT met"
+    print(f"start-up (median of {runs} fresh processes): 3dmf render sample {render:.2f} s (target <= 1.0 s: {verdict}); "
+          f"baselines: python -c pass {bare:.2f} s, the render path's VTK modules alone {vtk_only:.2f} s")
+    print(f"  3dmf render of 2 files into a folder {two:.2f} s ({two - render:+.2f} s for the second file); "
+          f"3dmf pick (camera ray, no render window) {pick:.2f} s")
+    for f in sorted(folder.rglob("*"), reverse=True):
+        f.rmdir() if f.is_dir() else f.unlink()
+    folder.rmdir()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="100k triangles and 1k objects")
+    ap.add_argument("--startup", action="store_true", help="only the start-up figures (3dmf render/pick of the sample)")
     args = ap.parse_args()
+    bench_startup(3 if args.quick else 5)
+    if args.startup:
+        return
     folder = Path(tempfile.mkdtemp(prefix="3dmf-render-bench-"))
     big, many = folder / "trimesh.3dmf", folder / "many.3dmf"
     make_trimesh_file(big, 100_000 if args.quick else 1_000_000)

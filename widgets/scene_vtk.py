@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pyvista.core as _pvcore  # the data-set classes only: pyvista.plotting pulls in matplotlib
 from threedmf.model.scene import DrawItem, Scene
 from threedmf.model.scene.drawitem import CameraItem
 from threedmf.model.scene.pixels import PixelError, decode_image
@@ -20,38 +19,55 @@ from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from .vtk_light import vtk
 
 
-class pv:  # noqa: N801 - the names this module used from ``pyvista``, without its plotting package
-    PolyData = _pvcore.PolyData
-    wrap = staticmethod(_pvcore.wrap)
+def item_polydata(item: DrawItem, index: int, members: list[int] | None = None) -> vtk.vtkPolyData:
+    """The item's polydata: points, its cells, the ``part``/``item`` cell arrays, colours, normals, UVs.
 
-
-def item_polydata(item: DrawItem, index: int, members: list[int] | None = None) -> pv.PolyData:
+    Plain VTK filled from numpy (no pyvista): the render path then loads neither ``pyvista`` nor the
+    modules it imports, about a quarter of ``3dmf render``'s start-up."""
     pts = np.ascontiguousarray(item.points, np.float32)
+    poly = vtk.vtkPolyData()
+    points = vtk.vtkPoints()
+    points.SetData(numpy_to_vtk(pts, deep=True))
+    poly.SetPoints(points)
+    cells = np.asarray(item.cells, np.int64)
+    per_cell = {"triangles": 3, "lines": 2}.get(item.kind, 1)
+    connectivity = np.ascontiguousarray(cells.reshape(-1), np.int64)
+    offsets = np.arange(0, per_cell * len(cells) + 1, per_cell, dtype=np.int64)
+    array = vtk.vtkCellArray()
+    array.SetData(numpy_to_vtk(offsets, deep=True, array_type=vtk.VTK_ID_TYPE),
+                  numpy_to_vtk(connectivity, deep=True, array_type=vtk.VTK_ID_TYPE))
     if item.kind == "triangles":
-        poly = pv.PolyData.from_regular_faces(pts, np.ascontiguousarray(item.cells, np.int64))
+        poly.SetPolys(array)
     elif item.kind == "lines":
-        poly = pv.PolyData(pts, lines=np.hstack([np.full((len(item.cells), 1), 2), item.cells]).ravel())
+        poly.SetLines(array)
     else:
-        poly = pv.PolyData(pts, verts=np.hstack([np.ones((len(item.cells), 1), np.int64), np.asarray(item.cells).reshape(-1, 1)]).ravel())
-    poly.cell_data["part"] = np.asarray(item.cell_parts, np.int32)
+        poly.SetVerts(array)
+    _add(poly.GetCellData(), "part", np.asarray(item.cell_parts, np.int32))
     if members is None:
-        poly.cell_data["item"] = np.full(len(item.cells), index, np.int32)
+        _add(poly.GetCellData(), "item", np.full(len(cells), index, np.int32))
     else:  # a merged actor: which item each cell came from
-        poly.cell_data["item"] = np.asarray(_member_of_cells(item, members), np.int32)
+        _add(poly.GetCellData(), "item", np.asarray(_member_of_cells(item, members), np.int32))
     if item.cell_colors is not None:
-        poly.cell_data["rgb"] = np.clip(item.cell_colors * 255, 0, 255).astype(np.uint8)
+        _add(poly.GetCellData(), "rgb", np.clip(item.cell_colors * 255, 0, 255).astype(np.uint8))
     elif item.point_colors is not None:
-        poly.point_data["rgb"] = np.clip(item.point_colors * 255, 0, 255).astype(np.uint8)
+        _add(poly.GetPointData(), "rgb", np.clip(item.point_colors * 255, 0, 255).astype(np.uint8))
     if item.normals is not None and len(item.normals) == len(pts):
-        poly.point_data["Normals"] = np.asarray(item.normals, np.float32)
+        _add(poly.GetPointData(), "Normals", np.asarray(item.normals, np.float32))
         poly.GetPointData().SetActiveNormals("Normals")
     if item.uvs is not None and len(item.uvs) == len(pts):
         uv = np.asarray(item.uvs, np.float64)
         if item.uv_transform is not None:
             uv = np.hstack([uv, np.ones((len(uv), 1))]) @ item.uv_transform
             uv = uv[:, :2]
-        poly.active_texture_coordinates = np.asarray(uv, np.float32)
+        _add(poly.GetPointData(), "TCoords", np.asarray(uv, np.float32))
+        poly.GetPointData().SetActiveTCoords("TCoords")
     return poly
+
+
+def _add(data, name: str, values: np.ndarray) -> None:
+    array = numpy_to_vtk(np.ascontiguousarray(values), deep=True)
+    array.SetName(name)
+    data.AddArray(array)
 
 
 def _member_of_cells(item: DrawItem, members: list[int]) -> np.ndarray:
@@ -71,12 +87,13 @@ def item_actor(item: DrawItem, index: int, fill_override: int | None = None, mem
         normals.ConsistencyOff()
         normals.AutoOrientNormalsOff()
         normals.Update()
-        poly = pv.wrap(normals.GetOutput())
+        poly = normals.GetOutput()
     mapper.SetInputData(poly)
-    if "rgb" in poly.cell_data or "rgb" in poly.point_data:
+    cell_rgb = poly.GetCellData().HasArray("rgb")
+    if cell_rgb or poly.GetPointData().HasArray("rgb"):
         # field-data modes: SelectColorArray is ignored by UseCellData, which would colour by the active
         # scalars (the int ``item`` or ``part`` array, near black)
-        mapper.SetScalarModeToUseCellFieldData() if "rgb" in poly.cell_data else mapper.SetScalarModeToUsePointFieldData()
+        mapper.SetScalarModeToUseCellFieldData() if cell_rgb else mapper.SetScalarModeToUsePointFieldData()
         mapper.SelectColorArray("rgb")
         mapper.SetColorModeToDirectScalars()
         mapper.ScalarVisibilityOn()
