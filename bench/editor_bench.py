@@ -15,6 +15,11 @@ SceneView inside a shown window (1280x800 viewport, multisampling off), then:
     and the time to the first frame (``bench_open_many``; skipped with
     ``--quick`` or when ``threedmf.editor.loader`` is missing).
 
+(d) orbiting the TriMesh (camera Azimuth steps, a frame each) with the level-of-detail copy
+    swapped in as during a mouse drag (target >= 20 fps), next to the full-detail frame rate;
+(e) editor start to the first frame of the bundled sample in a fresh process (target <= 2.0 s),
+    next to ``python -c pass`` in the same run.
+
 Each timing is the median of several runs, printed with ratios against
 baselines measured in the same run: the view's own frame (a bare render of
 the unchanged scene) and a bare VTK off-screen render of the same mesh.
@@ -172,8 +177,66 @@ def bench_trimesh(app, n_tri: int, runs: int) -> None:
     print(f"  (b) select -> highlighted frame: {select_ms:.0f} ms (target <= 100 ms: {verdict(select_ms, 100)}); "
           f"highlight build {median_ms(highlights):.1f} ms of it ({'outline' if view.highlight.outlined else 'wireframe'} drawn over the saved scene image); "
           f"{select_ms / frame_ms:.2f}x the view frame, {select_ms / bare_ms:.2f}x the bare VTK frame")
+    # (d) orbit with the level of detail, as a drag does (StartInteraction swaps the copies in)
+    t = time.perf_counter()
+    view.lod.wait()
+    lod_wait_ms = (time.perf_counter() - t) * 1000
+    camera = view.renderer.GetActiveCamera()
+
+    def orbit_fps(frames: int = 20) -> float:
+        t0 = time.perf_counter()
+        for _ in range(frames):
+            camera.Azimuth(3.0)
+            view.plotter.render_window.Render()
+        return frames / (time.perf_counter() - t0)
+
+    full_fps = orbit_fps(10)
+    view.lod.swap_in()
+    copies = [copy.GetNumberOfCells() for _, _, copy in view.lod.copies.values()]
+    lod_fps = orbit_fps(20)
+    t = time.perf_counter()
+    view.lod.restore()  # the release: full mesh back, one full frame
+    release_ms = (time.perf_counter() - t) * 1000
+    print(f"  (d) orbit with LOD ({copies} triangles drawn): {lod_fps:.1f} fps (target >= 20: {'met' if lod_fps >= 20 else 'NOT met'}); "
+          f"full detail {full_fps:.1f} fps; release -> full frame {release_ms:.0f} ms; copy ready {lod_wait_ms:.0f} ms after asking")
     view.shutdown()
     window.close()
+
+
+FIRST_FRAME = """
+import sys, time
+t0 = float(sys.argv[1])
+from PySide6.QtWidgets import QApplication
+app = QApplication([])
+from threedmf.editor.main_window import MainWindow
+from threedmf.editor.app import SAMPLE
+w = MainWindow()
+w.show()
+w.file_ops.open_path(str(SAMPLE), ask=False)  # as ``3dmf edit`` opens the bundled sample
+view = w.scene_view
+while (view.frames == 0 or view.building) and time.time() - t0 < 60:
+    app.processEvents()
+print(time.time() - t0)
+"""
+
+
+def bench_first_frame(runs: int) -> None:
+    import subprocess
+
+    def wall(argv):
+        t = time.time()
+        subprocess.run(argv, check=True, capture_output=True, cwd=ROOT)
+        return time.time() - t
+
+    bare = median_ms([wall([sys.executable, "-c", "pass"]) for _ in range(runs)])
+    firsts = []
+    for _ in range(runs):
+        out = subprocess.run([sys.executable, "-c", FIRST_FRAME, repr(time.time())], check=True, capture_output=True,
+                             text=True, cwd=ROOT, env=dict(os.environ, QT_API="pyside6"))
+        firsts.append(float(out.stdout.strip().splitlines()[-1]))
+    first = median_ms(firsts) / 1000
+    print(f"  (e) editor start -> first frame of the sample: {first:.2f} s (target <= 2.0 s: {'met' if first <= 2.0 else 'NOT met'}); "
+          f"python -c pass {bare / 1000:.2f} s")
 
 
 def bench_open_many(app, n_objects: int) -> None:
@@ -275,6 +338,7 @@ def main() -> None:
     app = QApplication.instance() or QApplication(sys.argv)
     runs = 3 if args.quick else args.runs
     if not args.open_only:
+        bench_first_frame(runs)
         bench_trimesh(app, 100_000 if args.quick else 1_000_000, runs)
     if not args.quick:
         bench_open_many(app, args.objects)
