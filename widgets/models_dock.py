@@ -147,7 +147,10 @@ class ModelsDock(QWidget):
         self._cancel()
         doc = self.session.doc
         self.models = bank_models(doc)
-        self._stamp = self.stamp()
+        old, self._stamp = self._stamp, self.stamp()
+        if old.startswith("doc:") and old != self._stamp:  # an edited document's earlier pictures are never shown again
+            for key in [k for k in _MEMORY if k[0] == old]:
+                del _MEMORY[key]
         self.list.clear()
         self.note.setVisible(not self.models)
         self.list.setVisible(bool(self.models))
