@@ -17,7 +17,7 @@ from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from .vtk_light import vtk
 
 MIN_CELLS = 200_000  # actors with fewer triangles draw fast enough as they are
-TARGET_CELLS = 60_000  # triangles in a decimated copy, about
+TARGET_CELLS = 25_000  # triangles in a decimated copy, about (a CPU renderer draws that at > 20 fps in 1280x800)
 
 
 def cluster_decimate(points: np.ndarray, triangles: np.ndarray, target: int = TARGET_CELLS
