@@ -1,8 +1,6 @@
 """Issue 12 point 5: the conventions users bring from other 3D tools, with real widgets and events."""
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -30,6 +28,13 @@ def window(qtbot, tmp_path):
     open_and_wait(qtbot, made, SAMPLE)
     made.scene_view.wait_build(20)
     made.scene_view.set_view("front")
+
+    def drawn() -> bool:
+        made.scene_view.render_now()
+        image = made.scene_view.grab_array()
+        return bool(np.any(image != image[1, 1]))
+
+    qtbot.waitUntil(drawn, timeout=10000)  # the first frame of a new window may come a little later
     yield made
     made.file_ops.ask_save = lambda name: "discard"
     made.close()
@@ -63,7 +68,6 @@ def test_view_menu_pick_mode_and_pick_id(window, qtbot, monkeypatch):
     view_menu = window.findChild(QMenu, "viewMenu")
     menu = window.findChild(QMenu, "pickModeMenu")
     assert menu is not None and menu.menuAction() in view_menu.actions()
-    window.actions_by_name  # noqa: B018
     face = window.findChild(type(view_menu.actions()[0]), "action_pick_mode_face")
     face.trigger()
     assert window.scene_view.picking.mode == "face"
@@ -109,6 +113,15 @@ def test_status_bar_under_the_mouse(window, qtbot):
     assert px in label.text()
     scene = window.conventions.status.scene_label.text()
     assert f"{len(window.session.doc.roots)} objects" in scene and "triangles" in scene
+    # a part mode names the part under the mouse too
+    view.picking.set_mode("vertex")
+    part_hits = view.pick(x, y)
+    qtbot.mouseMove(view.plotter, QPoint(x + 1, y))
+    qtbot.mouseMove(view.plotter, QPoint(x, y))
+    assert part_hits and part_hits[0].part == "vertex"  # the sample's TriMesh is under that pixel
+    qtbot.waitUntil(lambda: "vertex" in label.text(), timeout=3000)
+    assert f"vertex {part_hits[0].index}" in label.text()
+    view.picking.set_mode("file")
     # selection summary follows a click
     qtbot.mouseClick(view.plotter, Qt.MouseButton.LeftButton, pos=QPoint(x, y))
     assert format_path(hits[0].path) in window.conventions.status.selection_label.text()
@@ -277,7 +290,6 @@ def test_texture_preview_scaled_to_fit_not_cropped(qtbot):
 
 
 def test_tree_labels_name_codes():
-    from threedmf.io import read
     from threedmf.model import new
     from threedmf.model.tree_index import node_text
 
