@@ -139,7 +139,9 @@ def zoom_to_point(view, x: float, y: float, factor: float) -> None:
 
 
 class WheelZoom(QObject):
-    """Wheel over the viewport: zoom to the cursor (when the preference is on; else VTK's own dolly)."""
+    """Wheel over the viewport: zoom to the cursor, or (preference off) towards the view's centre.
+
+    Handled here rather than by VTK because VTK's terrain (turntable) style has no wheel zoom."""
 
     def __init__(self, view, enabled: bool = True):
         super().__init__(view)
@@ -148,11 +150,13 @@ class WheelZoom(QObject):
         view.plotter.installEventFilter(self)
 
     def eventFilter(self, obj, event) -> bool:  # noqa: N802 - Qt's name
-        if self.enabled and event.type() == QEvent.Type.Wheel:
+        if event.type() == QEvent.Type.Wheel:
             steps = event.angleDelta().y() / 120.0
-            if steps:
+            if steps and self.enabled:
                 p = event.position()
                 zoom_to_point(self.view, p.x(), p.y(), WHEEL_STEP ** steps)
+            elif steps:
+                self.view.zoom(WHEEL_STEP ** steps)
             return True
         return False
 

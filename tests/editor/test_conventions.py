@@ -176,6 +176,13 @@ def test_wheel_zooms_to_the_cursor(window, qtbot):
     # the point under the cursor stays under it
     moved = view.world_to_widget(target)
     assert abs(moved.x() - x) <= 2 and abs(moved.y() - y) <= 2
+    # zoom to cursor off: the wheel still zooms (turntable has no wheel of its own), towards the focal point
+    window.conventions.wheel.enabled = False
+    focal = np.array(cam.GetFocalPoint())
+    distance = cam.GetDistance()
+    QApplication.sendEvent(view.plotter, event)
+    assert cam.GetDistance() == pytest.approx(distance / 1.2, rel=1e-6)
+    assert np.allclose(cam.GetFocalPoint(), focal)
 
 
 def test_export_image_matches_render(window, tmp_path, monkeypatch):
