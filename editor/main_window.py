@@ -10,8 +10,8 @@ from __future__ import annotations
 from functools import partial
 from pathlib import Path
 
-from PySide6.QtCore import Qt
-from PySide6.QtGui import QCloseEvent, QDragEnterEvent, QDropEvent
+from PySide6.QtCore import QPoint, QRect, Qt
+from PySide6.QtGui import QCloseEvent, QDragEnterEvent, QDropEvent, QImage, QPainter, QPixmap
 from PySide6.QtWidgets import (
     QApplication,
     QDockWidget,
@@ -233,6 +233,22 @@ class MainWindow(QMainWindow):
 
     def open_path(self, path) -> bool:
         return self.file_ops.open_path(path)
+
+    def screenshot(self) -> QPixmap:
+        """The window as shown, with the 3D view's own frame painted in.
+
+        ``QWidget.grab`` reads an OpenGL child back as black on many X servers (Xvfb among them), so the
+        view's rendered frame is read from its render window and drawn over its place in the grab.
+        """
+        shot = self.grab()
+        frame = self.scene_view.grab_array()
+        h, w, _ = frame.shape
+        viewport = self.scene_view.plotter
+        painter = QPainter(shot)
+        painter.drawImage(QRect(viewport.mapTo(self, QPoint(0, 0)), viewport.size()),
+                          QImage(frame.tobytes(), w, h, 3 * w, QImage.Format.Format_RGB888))
+        painter.end()
+        return shot
 
     # -- transforms of the selection (issue 12; also bound in the console) -------------------
     def move_selection(self, delta) -> bool:

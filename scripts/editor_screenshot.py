@@ -1,10 +1,11 @@
 """Save a screenshot of the editor window on a scene (for the README).
 
-    xvfb-run -a -s "-screen 0 1920x1080x24" .venv/bin/python scripts/editor_screenshot.py FILE OUT.png [PATH]
+    xvfb-run -a -s "-screen 0 1920x1080x24" .venv/bin/python scripts/editor_screenshot.py FILE OUT.png [PATH] [MODE]
 
 Opens FILE in a 1400x860 main window with temporary settings, selects the
 object at PATH (default: the first geometry) so the tree, the 3D view and the
-property panel all show it, and grabs the whole window.
+property panel all show it, shows the transform handles of MODE (select, move, rotate,
+scale; default move), and grabs the whole window.
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ def main(argv: list[str]) -> int:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
         return 2
     source, out = Path(argv[0]), Path(argv[1])
+    mode = argv[3] if len(argv) > 3 else "move"
     from PySide6.QtCore import QSettings, QStandardPaths
     from PySide6.QtWidgets import QApplication
 
@@ -46,9 +48,13 @@ def main(argv: list[str]) -> int:
         window.object_tree.reveal(target)
         for _ in range(30):
             app.processEvents()
+        if mode != "select":  # show the transform handles of that mode on the selection
+            window.scene_view.handles.set_mode(mode)
+            for _ in range(30):
+                app.processEvents()
         window.scene_view.render_now()
         app.processEvents()
-        window.grab().save(str(out))
+        window.screenshot().save(str(out))
         window.file_ops.ask_save = lambda name: "discard"
         window.close()
     print(f"wrote {out}")

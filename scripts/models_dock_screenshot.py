@@ -40,8 +40,7 @@ def main(argv: list[str]) -> int:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
         return 2
     out = Path(argv[0])
-    from PySide6.QtCore import QPoint, QRect, QSettings, QStandardPaths, Qt
-    from PySide6.QtGui import QImage, QPainter
+    from PySide6.QtCore import QSettings, QStandardPaths, Qt
     from PySide6.QtWidgets import QApplication
 
     QStandardPaths.setTestModeEnabled(True)  # never the user's own settings, recovery or cache folder
@@ -82,15 +81,7 @@ def main(argv: list[str]) -> int:
             app.processEvents()
         window.scene_view.render_now()
         app.processEvents()
-        shot = window.grab()
-        # the GL view reads back black through QWidget.grab on a virtual display: paint its own frame over it
-        frame = window.scene_view.grab_array()
-        h, w, _ = frame.shape
-        plotter = window.scene_view.plotter
-        painter = QPainter(shot)
-        painter.drawImage(QRect(plotter.mapTo(window, QPoint(0, 0)), plotter.size()),
-                          QImage(frame.tobytes(), w, h, 3 * w, QImage.Format.Format_RGB888))
-        painter.end()
+        shot = window.screenshot()  # the GL view painted in (QWidget.grab reads it back black)
         shot.save(str(out))
         window.file_ops.ask_save = lambda name: "discard"
         window.close()
