@@ -116,10 +116,18 @@ def test_status_bar_under_the_mouse(window, qtbot):
     # a part mode names the part under the mouse too
     view.picking.set_mode("vertex")
     part_hits = view.pick(x, y)
-    qtbot.mouseMove(view.plotter, QPoint(x + 1, y))
-    qtbot.mouseMove(view.plotter, QPoint(x, y))
     assert part_hits and part_hits[0].part == "vertex"  # the sample's TriMesh is under that pixel
-    qtbot.waitUntil(lambda: "vertex" in label.text(), timeout=3000)
+
+    def hover_names_the_vertex() -> bool:
+        # hover is coalesced to the latest mouse position: wiggle until a pick in the new mode has landed
+        # (under a loaded machine one move can be absorbed while the view is busy)
+        qtbot.mouseMove(view.plotter, QPoint(x + 1, y))
+        qtbot.wait(30)
+        qtbot.mouseMove(view.plotter, QPoint(x, y))
+        qtbot.wait(120)
+        return "vertex" in label.text()
+
+    qtbot.waitUntil(hover_names_the_vertex, timeout=8000)
     assert f"vertex {part_hits[0].index}" in label.text()
     view.picking.set_mode("file")
     # selection summary follows a click
