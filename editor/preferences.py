@@ -81,7 +81,7 @@ class Preferences:
 # -- the view: orbit style, background, zoom to cursor ----------------------------------------------
 def apply_orbit_style(view, style: str) -> None:
     """Turntable (VTK's terrain style: the up axis stays up) or trackball (free rotation)."""
-    import vtk
+    from threedmf.widgets.vtk_light import vtk
 
     if style not in ORBIT_STYLES:
         raise ValueError(f"orbit style must be one of {', '.join(ORBIT_STYLES)}")

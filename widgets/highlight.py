@@ -17,8 +17,8 @@ from collections.abc import Iterable
 
 import numpy as np
 import pyvista as pv
-import vtk
-from vtk.util.numpy_support import vtk_to_numpy
+from .vtk_light import vtk
+from vtkmodules.util.numpy_support import vtk_to_numpy
 
 HIGHLIGHT = (1.0, 0.78, 0.0)  # amber: apart from QuickDraw 3D's default white and the grey background
 HUGE = 50_000  # selected cells above which an outline box replaces the wireframe overlay (its first frame costs)

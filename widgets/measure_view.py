@@ -9,7 +9,7 @@ and a label are overlays in the view's overlay layer; the same text goes to
 from __future__ import annotations
 
 import numpy as np
-import vtk
+from .vtk_light import vtk
 from PySide6.QtCore import QObject, Qt, Signal
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QMainWindow

@@ -39,7 +39,7 @@ from contextlib import contextmanager
 from functools import partial
 
 import numpy as np
-import vtk
+from .vtk_light import vtk
 from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import QMenu, QToolBar, QVBoxLayout, QWidget

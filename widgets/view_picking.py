@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyvista as pv
-import vtk
+from .vtk_light import vtk
 from PySide6.QtCore import QEvent, QObject, QPoint, QRect, QSize, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QComboBox, QLabel, QRubberBand, QSpinBox
