@@ -18,7 +18,10 @@ SceneView inside a shown window (1280x800 viewport, multisampling off), then:
 (d) orbiting the TriMesh (camera Azimuth steps, a frame each) with the level-of-detail copy
     swapped in as during a mouse drag (target >= 20 fps), next to the full-detail frame rate;
 (e) editor start to the first frame of the bundled sample in a fresh process (target <= 2.0 s),
-    next to ``python -c pass`` in the same run.
+    next to ``python -c pass`` in the same run;
+(f) transform-handle drags on the TriMesh (move along an axis, rotate on a ring, scale along an axis):
+    each preview frame (target <= 50 ms) next to the view's own overlay-only frame, and release to the
+    undo entry (target <= 100 ms).
 
 Each timing is the median of several runs, printed with ratios against
 baselines measured in the same run: the view's own frame (a bare render of
@@ -239,6 +242,62 @@ def bench_first_frame(runs: int) -> None:
           f"python -c pass {bare / 1000:.2f} s")
 
 
+def bench_handles(app, n_tri: int) -> None:
+    """(f) Drag each handle kind on the TriMesh as the mouse does (begin, 20 moves, release)."""
+    from PySide6.QtCore import QPoint
+    from PySide6.QtWidgets import QMainWindow
+    from threedmf.editor.session import Session
+    from threedmf.model import Document
+    from threedmf.widgets.handles import HANDLE_PX
+    from threedmf.widgets.scene_view import SceneView
+
+    session = Session(Document(roots=[sphere_trimesh(n_tri)]))
+    window = QMainWindow()
+    view = SceneView(session)
+    window.setCentralWidget(view)
+    window.show()
+    view.plotter.setFixedSize(WIDTH, HEIGHT)
+    for _ in range(20):
+        app.processEvents()
+    view.wait_build()
+    view.render_now()
+    session.select([("0",)])
+    for _ in range(5):
+        app.processEvents()
+    view.render_now()
+    for mode in ("move", "rotate", "scale"):
+        view.handles.set_mode(mode)
+        view.render_now()
+        overlay = []
+        for _ in range(8):
+            t = time.perf_counter()
+            view._overlay_frame()
+            overlay.append((time.perf_counter() - t) * 1000)
+        pivot, size = view.handles._pivot, view.handles._scale
+        if mode == "rotate":  # a point on the X ring
+            start = view.world_to_widget(pivot + size * np.array([0.0, np.cos(0.7), np.sin(0.7)]))
+        else:  # a point on the X arrow / cube
+            along = (0.6 if mode == "move" else 0.8) * size
+            start = view.world_to_widget(pivot + np.array([along, 0.0, 0.0]))
+        handle = view.handles.hit_test(start.x(), start.y())
+        if handle is None:
+            print(f"  (f) {mode}: no handle under the probe point; skipped")
+            continue
+        view.handles.begin(handle, start)
+        for k in range(1, 21):
+            view.handles.update(QPoint(start.x() + 3 * k, start.y() - 2 * k))
+            app.processEvents()
+        frames = list(view.handles.preview_ms)
+        view.handles.finish()
+        preview = statistics.median(frames)
+        print(f"  (f) {mode} handle drag: preview frame {preview:.1f} ms median, {max(frames):.1f} max "
+              f"(target <= 50 ms: {'met' if preview <= 50 else 'NOT met'}); view's overlay frame "
+              f"{statistics.median(overlay):.1f} ms; release -> undo entry {view.handles.last_release_ms:.1f} ms "
+              f"(target <= 100 ms: {'met' if view.handles.last_release_ms <= 100 else 'NOT met'})")
+    view.shutdown()
+    window.close()
+
+
 def bench_open_many(app, n_objects: int) -> None:
     """(c) Open a file of ``n_objects`` small objects as the editor does: background Loader, then the view.
 
@@ -340,6 +399,7 @@ def main() -> None:
     if not args.open_only:
         bench_first_frame(runs)
         bench_trimesh(app, 100_000 if args.quick else 1_000_000, runs)
+        bench_handles(app, 100_000 if args.quick else 1_000_000)
     if not args.quick:
         bench_open_many(app, args.objects)
 
