@@ -31,7 +31,7 @@ from PySide6.QtCore import QEvent, QObject, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import QMainWindow
 
-from .highlight import selection_test
+from .highlight import overlay_actor, selection_test
 from .picking import ray_at
 
 MODES = ("select", "move", "rotate", "scale")
@@ -134,27 +134,12 @@ def _lines_actor(points: np.ndarray, segments: np.ndarray, color, width: float) 
         lines.InsertCellPoint(int(b))
     poly.SetPoints(pts)
     poly.SetLines(lines)
-    return _actor(poly, color, width=width)
+    return overlay_actor(poly, color, width=width)
 
 
 def _source_actor(source, color, opacity: float = 1.0) -> vtk.vtkActor:
     source.Update()
-    return _actor(source.GetOutput(), color, opacity=opacity)
-
-
-def _actor(poly, color, width: float = 1.0, opacity: float = 1.0) -> vtk.vtkActor:
-    mapper = vtk.vtkPolyDataMapper()
-    mapper.SetInputData(poly)
-    mapper.ScalarVisibilityOff()
-    actor = vtk.vtkActor()
-    actor.SetMapper(mapper)
-    actor.PickableOff()
-    prop = actor.GetProperty()
-    prop.SetColor(*color)
-    prop.LightingOff()
-    prop.SetLineWidth(width)
-    prop.SetOpacity(opacity)
-    return actor
+    return overlay_actor(source.GetOutput(), color, opacity=opacity)
 
 
 def handle_parts(mode: str) -> list[tuple[Handle, vtk.vtkActor, tuple, np.ndarray]]:
