@@ -497,11 +497,20 @@ def cmd_convert(args) -> int:
     refused = _refuse_damaged(doc, args.input, args.force, str(dst))
     if refused is not None:
         return refused
-    from threedmf.io import WriteError, write
+    from threedmf.io import write
+
+    failed = _written(dst, lambda: write(doc, dst, encoding=args.encoding,
+                                         byteorder="little" if args.little_endian else "big",
+                                         inputs=(args.input,), force=args.force))
+    return EXIT_OK if failed is None else failed
+
+
+def _written(dst: Path, write) -> int | None:
+    """Run ``write()`` (it returns the writer's findings) and print them; a failure is one line and its exit code."""
+    from threedmf.io import WriteError
 
     try:
-        notes = write(doc, dst, encoding=args.encoding, byteorder="little" if args.little_endian else "big",
-                      inputs=(args.input,), force=args.force)
+        notes = write()
     except WriteError as exc:
         print(f"3dmf: error: cannot write {dst}: {exc}", file=sys.stderr)
         return EXIT_ERRORS
@@ -509,7 +518,7 @@ def cmd_convert(args) -> int:
         return _write_failed(dst, exc)
     for f in notes:
         print(f"3dmf: {dst}: {f.severity}: {f.message}", file=sys.stderr)
-    return EXIT_OK
+    return None
 
 
 def _convert_for_profile(args) -> int:
@@ -537,7 +546,7 @@ def _convert_for_profile(args) -> int:
     refused = _refuse_damaged(doc, args.input, args.force, str(dst))
     if refused is not None:
         return refused
-    from threedmf.io import WriteError, write
+    from threedmf.io import write
     from threedmf.model.target_convert import TargetConversionError, convert_for_target
 
     try:
@@ -550,20 +559,19 @@ def _convert_for_profile(args) -> int:
               file=sys.stderr)
         return EXIT_ERRORS
     report.output = str(dst)
-    try:
+
+    def write_both() -> list:
         notes = write(out, dst, encoding="binary", byteorder="big", inputs=(args.input,), force=args.force)
         if args.report:
             from threedmf.io.safe_write import safe_write
 
             text = json.dumps(report.to_dict(), indent=2) + "\n"
             safe_write(Path(args.report), text.encode("utf-8"), inputs=(args.input,), force=args.force)
-    except WriteError as exc:
-        print(f"3dmf: error: cannot write {dst}: {exc}", file=sys.stderr)
-        return EXIT_ERRORS
-    except OSError as exc:
-        return _write_failed(dst, exc)
-    for f in notes:
-        print(f"3dmf: {dst}: {f.severity}: {f.message}", file=sys.stderr)
+        return notes
+
+    failed = _written(dst, write_both)
+    if failed is not None:
+        return failed
     print(report.summary())
     for change in report.changes:
         print(f"  {change.kind}: {change.path or '(file)'}: {change.detail}")
