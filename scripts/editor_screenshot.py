@@ -10,7 +10,6 @@ scale; default move), and grabs the whole window.
 from __future__ import annotations
 
 import sys
-import tempfile
 from pathlib import Path
 
 
@@ -20,25 +19,10 @@ def main(argv: list[str]) -> int:
         return 2
     source, out = Path(argv[0]), Path(argv[1])
     mode = argv[3] if len(argv) > 3 else "move"
-    from PySide6.QtCore import QSettings, QStandardPaths
-    from PySide6.QtWidgets import QApplication
-
-    QStandardPaths.setTestModeEnabled(True)  # never the user's own settings or recovery folder
-    app = QApplication.instance() or QApplication([])
-    from threedmf.editor.main_window import MainWindow
-    from threedmf.editor.settings import Settings
+    from editor_window import editor_window
     from threedmf.model.paths import parse_path
 
-    with tempfile.TemporaryDirectory() as tmp:
-        settings = Settings(QSettings(str(Path(tmp) / "settings.ini"), QSettings.Format.IniFormat))
-        window = MainWindow(settings=settings, autosave_dir=Path(tmp) / "recovery")
-        window.resize(1400, 860)
-        window.show()
-        done = []
-        window.file_ops.opened.connect(done.append)
-        window.file_ops.open_path(source, ask=False)
-        while not done:
-            app.processEvents()
+    with editor_window(source) as (app, window):
         doc = window.session.doc
         if len(argv) > 2:
             target = parse_path(argv[2])
@@ -55,8 +39,6 @@ def main(argv: list[str]) -> int:
         window.scene_view.render_now()
         app.processEvents()
         window.screenshot().save(str(out))
-        window.file_ops.ask_save = lambda name: "discard"
-        window.close()
     print(f"wrote {out}")
     return 0
 

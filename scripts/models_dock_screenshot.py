@@ -40,13 +40,7 @@ def main(argv: list[str]) -> int:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
         return 2
     out = Path(argv[0])
-    from PySide6.QtCore import QSettings, QStandardPaths, Qt
-    from PySide6.QtWidgets import QApplication
-
-    QStandardPaths.setTestModeEnabled(True)  # never the user's own settings, recovery or cache folder
-    app = QApplication.instance() or QApplication([])
-    from threedmf.editor.main_window import MainWindow
-    from threedmf.editor.settings import Settings
+    from editor_window import editor_window
     from threedmf.io import write
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -54,37 +48,33 @@ def main(argv: list[str]) -> int:
         if len(argv) < 2:
             write(synthetic_bank(), source)
         index = int(argv[2]) if len(argv) > 2 else 3
-        settings = Settings(QSettings(str(Path(tmp) / "settings.ini"), QSettings.Format.IniFormat))
-        window = MainWindow(settings=settings, autosave_dir=Path(tmp) / "recovery")
-        window.resize(1400, 860)
-        window.show()
-        done = []
-        window.file_ops.opened.connect(done.append)
-        window.file_ops.open_path(source, ask=False)
-        while not done:
-            app.processEvents()
-        window.scene_view.wait_build(30)
-        dock = window.models_dock
-        if not dock.models:
-            print(f"{source} is not a bank of models", file=sys.stderr)
-            return 1
-        window.resizeDocks([window.dock("objectTree"), window.dock("modelsDock")], [300, 480], Qt.Orientation.Vertical)
-        window.resizeDocks([window.dock("objectTree")], [430], Qt.Orientation.Horizontal)  # three columns of models
-        deadline = time.monotonic() + 60
-        while dock.pending() and time.monotonic() < deadline:
-            app.processEvents()
-        item = dock.list.item(min(index, dock.list.count() - 1))
-        dock.list.setCurrentItem(item)
-        dock._double_clicked(item)  # what a double-click does: select, isolate, frame
-        window.object_tree.view.expandToDepth(0)
-        for _ in range(30):
-            app.processEvents()
-        window.scene_view.render_now()
+        with editor_window(source) as (app, window):
+            return _shoot(app, window, source, index, out)
+
+
+def _shoot(app, window, source, index: int, out: Path) -> int:
+    """Wait for the thumbnails, isolate model ``index`` as a double-click does, save the window."""
+    from PySide6.QtCore import Qt
+
+    window.scene_view.wait_build(30)
+    dock = window.models_dock
+    if not dock.models:
+        print(f"{source} is not a bank of models", file=sys.stderr)
+        return 1
+    window.resizeDocks([window.dock("objectTree"), window.dock("modelsDock")], [300, 480], Qt.Orientation.Vertical)
+    window.resizeDocks([window.dock("objectTree")], [430], Qt.Orientation.Horizontal)  # three columns of models
+    deadline = time.monotonic() + 60
+    while dock.pending() and time.monotonic() < deadline:
         app.processEvents()
-        shot = window.screenshot()  # the GL view painted in (QWidget.grab reads it back black)
-        shot.save(str(out))
-        window.file_ops.ask_save = lambda name: "discard"
-        window.close()
+    item = dock.list.item(min(index, dock.list.count() - 1))
+    dock.list.setCurrentItem(item)
+    dock._double_clicked(item)  # what a double-click does: select, isolate, frame
+    window.object_tree.view.expandToDepth(0)
+    for _ in range(30):
+        app.processEvents()
+    window.scene_view.render_now()
+    app.processEvents()
+    window.screenshot().save(str(out))  # the GL view painted in (QWidget.grab reads it back black)
     print(f"wrote {out}")
     return 0
 

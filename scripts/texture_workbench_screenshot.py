@@ -10,7 +10,6 @@ the whole window.  Nothing is edited or saved.
 from __future__ import annotations
 
 import sys
-import tempfile
 from pathlib import Path
 
 
@@ -19,26 +18,13 @@ def main(argv: list[str]) -> int:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
         return 2
     source, out = Path(argv[0]), Path(argv[1])
-    from PySide6.QtCore import QSettings, QStandardPaths, Qt
-    from PySide6.QtWidgets import QApplication
+    from PySide6.QtCore import Qt
 
-    QStandardPaths.setTestModeEnabled(True)  # never the user's own settings or recovery folder
-    app = QApplication.instance() or QApplication([])
-    from threedmf.editor.main_window import MainWindow
-    from threedmf.editor.settings import Settings
+    from editor_window import editor_window
     from threedmf.model.paths import parse_path
     from threedmf.model.scene.pixels import TEXTURE_TYPES
 
-    with tempfile.TemporaryDirectory() as tmp:
-        settings = Settings(QSettings(str(Path(tmp) / "settings.ini"), QSettings.Format.IniFormat))
-        window = MainWindow(settings=settings, autosave_dir=Path(tmp) / "recovery")
-        window.resize(1400, 860)
-        window.show()
-        done = []
-        window.file_ops.opened.connect(done.append)
-        window.file_ops.open_path(source, ask=False)
-        while not done:
-            app.processEvents()
+    with editor_window(source) as (app, window):
         doc = window.session.doc
         if len(argv) > 2:
             target = parse_path(argv[2])
@@ -60,9 +46,7 @@ def main(argv: list[str]) -> int:
         window.texture_workbench.set_zoom(None)
         window.scene_view.render_now()
         app.processEvents()
-        window.grab().save(str(out))
-        window.file_ops.ask_save = lambda name: "discard"
-        window.close()
+        window.screenshot().save(str(out))  # the GL view painted in (QWidget.grab reads it back black)
     print(f"wrote {out}")
     return 0
 
